@@ -1,0 +1,30 @@
+# Two commands do all set-up on a fresh machine (only Python >= 3.11 with pip and venv needed):
+#   make jump   -> simulate the default vertical jump, outputs in out/jump/
+#   make test   -> run the whole test suite
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+
+.PHONY: jump test bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+jump: $(STAMP)
+	$(BIN)/jumpbot jump --out out/jump
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python -m benchmarks
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks scripts
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

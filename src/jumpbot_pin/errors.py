@@ -1,0 +1,87 @@
+"""Exceptions of jumpbot-pin: one root, :class:`JumpbotError`, and one subclass per kind of bad input.
+
+Every exception says what was wrong in its message and carries the offending name and value as attributes,
+so a caller can react to it without parsing text.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "JumpbotError",
+    "DescriptionError",
+    "InvalidArgumentError",
+    "InfeasibleJumpError",
+    "SimulationError",
+]
+
+
+class JumpbotError(Exception):
+    """Root of every error raised by jumpbot-pin."""
+
+
+class DescriptionError(JumpbotError):
+    """The robot description (URDF) is unusable.
+
+    Attributes:
+        element: name of the offending link or joint, or the file path when the file itself is bad.
+        problem: short description of what is wrong.
+    """
+
+    def __init__(self, element: str, problem: str) -> None:
+        self.element = element
+        self.problem = problem
+        super().__init__(f"{element}: {problem}")
+
+
+class InvalidArgumentError(JumpbotError, ValueError):
+    """An argument of a public function has the wrong shape, type or a non-finite / out-of-range value.
+
+    Attributes:
+        argument: name of the argument.
+        value: the value received (arrays as given).
+        problem: short description of what is wrong.
+    """
+
+    def __init__(self, argument: str, problem: str, value: Any = None) -> None:
+        self.argument = argument
+        self.value = value
+        self.problem = problem
+        super().__init__(f"argument '{argument}': {problem}")
+
+
+class InfeasibleJumpError(JumpbotError):
+    """A requested jump needs more than the motors can give.
+
+    Attributes:
+        requested: the requested jump height in m.
+        largest_feasible: the largest jump height in m found feasible with the same settings (None if none).
+        peak_torque: the peak motor torque in N m the request would need.
+    """
+
+    def __init__(self, requested: float, largest_feasible: float | None, peak_torque: float, limit: float):
+        self.requested = requested
+        self.largest_feasible = largest_feasible
+        self.peak_torque = peak_torque
+        self.limit = limit
+        best = "none" if largest_feasible is None else f"{largest_feasible:.3f} m"
+        super().__init__(
+            f"a {requested:.3f} m jump needs {peak_torque:.1f} N m, above the {limit:.1f} N m motor limit; "
+            f"largest feasible height with these settings: {best}"
+        )
+
+
+class SimulationError(JumpbotError):
+    """The hybrid simulation cannot start or continue (bad initial state, integrator failure).
+
+    Attributes:
+        time: simulation time in s at which the problem arose (None before the start).
+        problem: short description.
+    """
+
+    def __init__(self, problem: str, time: float | None = None) -> None:
+        self.time = time
+        self.problem = problem
+        where = "" if time is None else f" at t = {time:.6f} s"
+        super().__init__(f"simulation{where}: {problem}")

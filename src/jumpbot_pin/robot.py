@@ -1,0 +1,341 @@
+"""The jumping robot: one URDF, two dynamic models (air, 6 DOF; ground, 4 DOF), ground contact and impact.
+
+Coordinates (paper, Fig. 1 and Tab. 2), SI units, angles in rad, positive counter-clockwise when the robot
+is seen from its right side (x forward to the right, z up):
+
+    q1  foot-tip x (m)            air model only
+    q2  foot-tip height z (m)     air model only
+    q3  foot angle: the foot's tip-to-ankle line from the vertical   (unactuated hinge at the tip)
+    q4  ankle: shank relative to foot
+    q5  knee:  thigh relative to shank   (flexion > 0)
+    q6  hip:   trunk relative to thigh   (flexion < 0)
+
+At q3 = … = q6 = 0 every link points straight up from the foot tip. The absolute angle of a link from the
+vertical is the sum of q3 and the joint angles below it. The ground model's q is (q3, q4, q5, q6) with the
+foot tip pinned at ``pivot`` on the floor; its H, C and g equal the lower-right block of the air model's.
+
+Ground reaction: the force of the floor on the foot tip, (Fx, Fz) in N, world axes. Fz > 0 pushes the robot
+up; the robot leaves the ground when Fz stops being positive.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import as_vector
+from .description import JUMPBOT_LINKS, RobotDescription, load_description
+from .errors import DescriptionError, InvalidArgumentError
+from .model import PlanarModel
+
+__all__ = [
+    "ACTUATED_JOINTS",
+    "AIR_JOINTS",
+    "CONTACT_POINTS",
+    "AirModel",
+    "GroundModel",
+    "Jumpbot",
+    "LinkPose",
+    "load",
+    "load_planar",
+]
+
+#: Coordinates of the air model, q1..q6.
+AIR_JOINTS = ("tip_x", "tip_z", "toe", "ankle", "knee", "hip")
+#: The motor-driven joints, in the order of the torque vector τ = (τ_ankle, τ_knee, τ_hip).
+ACTUATED_JOINTS = ("ankle", "knee", "hip")
+#: Named points that can touch the floor, from the foot upwards.
+CONTACT_POINTS = ("foot_tip", "heel", "ankle_point", "knee_point", "hip_point", "trunk_top")
+
+
+@dataclass(frozen=True)
+class LinkPose:
+    """Where one link is, in the x-z plane.
+
+    Attributes:
+        joint: (2,) world (x, z) of the link's proximal joint (for the foot: its tip), m.
+        cog: (2,) world (x, z) of the link's centre of gravity, m.
+        angle: absolute angle of the link's axis from the vertical, counter-clockwise, rad.
+        distal: (2,) world (x, z) of the link's far end (the next joint; for the trunk: its top), m.
+    """
+
+    joint: np.ndarray
+    cog: np.ndarray
+    angle: float
+    distal: np.ndarray
+
+
+class _JumpbotModel(PlanarModel):
+    """Shared part of the air and ground models: link poses and the foot tip."""
+
+    _offset = np.zeros(2)
+
+    def _setup_links(self, lengths: dict[str, float]) -> None:
+        self._link_frames = {link: self.frame_id(link) for link in JUMPBOT_LINKS}
+        self._link_joints = {
+            link: self.model.frames[fid].parentJoint for link, fid in self._link_frames.items()
+        }
+        self._lengths = dict(lengths)
+        self._tip_frame = self.frame_id("foot_tip")
+
+    def link_poses(self, q) -> dict[str, LinkPose]:
+        """Pose of every link: {"foot", "shank", "thigh", "trunk"} → :class:`LinkPose` (world, m, rad)."""
+        q = as_vector(q, self.nq, "q")
+        pin.framesForwardKinematics(self.model, self.data, q)
+        poses = {}
+        for link, fid in self._link_frames.items():
+            placement = self.data.oMf[fid]
+            axis = placement.rotation[:, 0]
+            origin = placement.translation
+            jid = self._link_joints[link]
+            cog = self.data.oMi[jid].act(self.model.inertias[jid].lever)
+            length = self._lengths[link]
+            poses[link] = LinkPose(
+                joint=origin[[0, 2]] + self._offset,
+                cog=cog[[0, 2]] + self._offset,
+                angle=float(np.arctan2(-axis[0], axis[2])),
+                distal=(origin + length * axis)[[0, 2]] + self._offset,
+            )
+        return poses
+
+    def contact_points(self, q) -> dict[str, np.ndarray]:
+        """World (x, z) of every named point that may touch the floor (see CONTACT_POINTS), m."""
+        q = as_vector(q, self.nq, "q")
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return {
+            name: self.data.oMf[self.model.getFrameId(name)].translation[[0, 2]] + self._offset
+            for name in CONTACT_POINTS
+        }
+
+
+class AirModel(_JumpbotModel):
+    """The model in flight: 6 DOF, q = (q1 … q6), the foot tip free (paper, Tab. 2, right column)."""
+
+    def foot_tip(self, q) -> np.ndarray:
+        """World (x, z) of the foot tip, (2,), m; equals (q1, q2)."""
+        return self.frame_position("foot_tip", q)
+
+
+class GroundModel(_JumpbotModel):
+    """The model in stance: 4 DOF, q = (q3 … q6), the foot tip pinned at ``pivot`` (paper, Tab. 2).
+
+    H, C and g do not depend on the pivot; positions (COG, frames, link poses) are offset by it.
+    """
+
+    def __init__(self, model, actuated, pivot=(0.0, 0.0), name="ground"):
+        super().__init__(model, actuated, plane=(0, 2), name=name)
+        self.pivot = as_vector(pivot, 2, "pivot").copy()
+        self.pivot.setflags(write=False)
+        self._offset = self.pivot
+
+    def com(self, q) -> np.ndarray:
+        """COG position (x, z), (2,), m, world frame."""
+        return super().com(q) + self.pivot
+
+    def frame_position(self, frame: str, q) -> np.ndarray:
+        """World (x, z) of a named frame's origin, (2,), m."""
+        return super().frame_position(frame, q) + self.pivot
+
+    def potential_energy(self, q) -> float:
+        """M g z_COG with the pivot height included, J."""
+        return super().potential_energy(q) + self.total_mass * float(-self.model.gravity.linear[2]) * self.pivot[1]
+
+    def foot_tip(self, q) -> np.ndarray:
+        """World (x, z) of the foot tip: the pivot, (2,), m (checked against q for shape only)."""
+        as_vector(q, self.nq, "q")
+        return self.pivot.copy()
+
+
+class Jumpbot:
+    """The jumping robot: its description, its air and ground models, contact and impact.
+
+    Attributes:
+        description: the checked :class:`~jumpbot_pin.description.RobotDescription`.
+        air: :class:`AirModel` (nq = 6).
+        ground: :class:`GroundModel` (nq = 4) pinned at the origin; :meth:`ground_at` for another pivot.
+        torque_limit: (3,) motor torque limits (ankle, knee, hip) from the URDF, N m.
+        link_lengths: {"foot", "shank", "thigh", "trunk"} → m, joint to joint (foot: tip to ankle).
+        mass: total mass, kg.
+    """
+
+    def __init__(self, description: RobotDescription) -> None:
+        self.description = description
+        try:
+            air_pin = pin.buildModelFromXML(description.xml)
+        except Exception as exc:  # Pinocchio raises RuntimeError / ValueError
+            raise DescriptionError(description.source, f"Pinocchio cannot build the model ({exc})") from exc
+        names = tuple(air_pin.names[i] for i in range(1, air_pin.njoints))
+        if names != AIR_JOINTS:
+            raise DescriptionError(
+                description.source, f"expected the joint chain {AIR_JOINTS}, found {names}"
+            )
+        for point in CONTACT_POINTS:
+            if not air_pin.existFrame(point):
+                raise DescriptionError(point, "required frame (a link fixed to the robot) is missing")
+        self.link_lengths = self._read_lengths(description)
+        self.air = AirModel(air_pin, ACTUATED_JOINTS, plane=(0, 2), name="air")
+        locked = [air_pin.getJointId("tip_x"), air_pin.getJointId("tip_z")]
+        self._ground_pin = pin.buildReducedModel(air_pin, locked, pin.neutral(air_pin))
+        self.ground = self.ground_at((0.0, 0.0))
+        self.air._setup_links(self.link_lengths)
+        self.torque_limit = self.air.limits.effort[self.air.actuated_indices].copy()
+        self.mass = self.air.total_mass
+        self._tip = self.air.frame_id("foot_tip")
+        self._tau_air = np.zeros(6)
+
+    @staticmethod
+    def _read_lengths(description: RobotDescription) -> dict[str, float]:
+        chain = {"foot": "ankle", "shank": "knee", "thigh": "hip"}
+        lengths = {}
+        for link, joint in chain.items():
+            lengths[link] = float(np.linalg.norm(description.joints[joint].origin[:3, 3]))
+        lengths["trunk"] = float(np.linalg.norm(description.joints["trunk_top_fixed"].origin[:3, 3]))
+        return lengths
+
+    def ground_at(self, pivot) -> GroundModel:
+        """A ground model with the foot tip pinned at ``pivot`` = (x, z), m."""
+        model = GroundModel(self._ground_pin, ACTUATED_JOINTS, pivot=pivot, name="ground")
+        model._setup_links(self.link_lengths)
+        return model
+
+    # -- coordinates ---------------------------------------------------------------------------------
+    @staticmethod
+    def air_state(q_ground, v_ground, pivot=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
+        """Air-model state (q (6,), v (6,)) of a ground-model state with the tip at ``pivot`` (at rest)."""
+        q_ground = as_vector(q_ground, 4, "q_ground")
+        v_ground = as_vector(v_ground, 4, "v_ground")
+        pivot = as_vector(pivot, 2, "pivot")
+        return np.concatenate([pivot, q_ground]), np.concatenate([np.zeros(2), v_ground])
+
+    # -- contact -------------------------------------------------------------------------------------
+    def ground_reaction(self, q, v, tau, pivot=(0.0, 0.0)) -> np.ndarray:
+        """Force of the floor on the foot tip, (Fx, Fz) in N, for a ground-model state.
+
+        Solved by Pinocchio's constrained forward dynamics on the air model with the foot tip held by a
+        rigid two-row contact (x and z of the tip), ``pin.forwardDynamics(…, J, γ)``: the multiplier λ is
+        the contact force. Fz > 0: the floor pushes the robot up; Fz ≤ 0: it would lift off.
+
+        Args:
+            q: (4,) ground coordinates (q3 … q6). v: (4,) their rates. tau: (3,) motor torques, N m.
+            pivot: (2,) where the tip is pinned (does not change the force).
+        """
+        q = as_vector(q, 4, "q")
+        v = as_vector(v, 4, "v")
+        tau = as_vector(tau, 3, "tau")
+        q_air, v_air = self.air_state(q, v, pivot)
+        return self._constrained_dynamics(q_air, v_air, tau)[1]
+
+    def constrained_acceleration(self, q, v, tau, pivot=(0.0, 0.0)) -> np.ndarray:
+        """Air-model acceleration (6,) with the foot tip held on the floor (its first two entries are 0)."""
+        q = as_vector(q, 4, "q")
+        v = as_vector(v, 4, "v")
+        tau = as_vector(tau, 3, "tau")
+        q_air, v_air = self.air_state(q, v, pivot)
+        return self._constrained_dynamics(q_air, v_air, tau)[0]
+
+    def _constrained_dynamics(self, q_air, v_air, tau) -> tuple[np.ndarray, np.ndarray]:
+        model, data = self.air.model, self.air.data
+        jac = self.air.frame_jacobian("foot_tip", q_air)
+        drift = self.air.frame_drift("foot_tip", q_air, v_air)
+        full = np.zeros(6)
+        full[self.air.actuated_indices] = tau
+        acc = pin.forwardDynamics(model, data, q_air, v_air, full, jac, drift, 0.0)
+        return acc.copy(), np.array(data.lambda_c)
+
+    def ground_dynamics(self, q, v, tau) -> tuple[np.ndarray, np.ndarray]:
+        """Ground-model acceleration (4,) and ground reaction (2,) N, the fast way (ABA + RNEA).
+
+        q̈ from the articulated body algorithm on the 4-DOF model; the reaction is the first two rows of
+        the air model's inverse dynamics at (q, q̇, q̈) with the tip at rest, RNEA: F = (H q̈ + C + g)[0:2].
+        Equal to :meth:`ground_reaction` to round-off (tested).
+        """
+        q = as_vector(q, 4, "q")
+        v = as_vector(v, 4, "v")
+        tau = as_vector(tau, 3, "tau")
+        full = np.zeros(4)
+        full[1:] = tau
+        acc = pin.aba(self.ground.model, self.ground.data, q, v, full)
+        q_air = np.zeros(6)
+        q_air[2:] = q
+        v_air = np.zeros(6)
+        v_air[2:] = v
+        a_air = np.zeros(6)
+        a_air[2:] = acc
+        force = pin.rnea(self.air.model, self.air.data, q_air, v_air, a_air)[:2]
+        return acc, force
+
+    # -- impact --------------------------------------------------------------------------------------
+    def impact(self, q_air, v_air) -> np.ndarray:
+        """Velocity after a plastic foot-tip impact, Eq. (2) with S of Eq. (3); (6,).
+
+            Δq̇ = H⁻¹ Sᵀ (S H⁻¹ Sᵀ)⁻¹ Δv,   Δv = −S q̇⁻   (the tip stops: S q̇⁺ = 0)
+
+        Args:
+            q_air: (6,) air coordinates at the impact. v_air: (6,) velocities just before it.
+        """
+        q_air = as_vector(q_air, 6, "q_air")
+        v_air = as_vector(v_air, 6, "v_air")
+        return v_air + self.impact_velocity_change(q_air, v_air)
+
+    def impact_velocity_change(self, q_air, v_air) -> np.ndarray:
+        """Δq̇ of Eq. (2), (6,)."""
+        q_air = as_vector(q_air, 6, "q_air")
+        v_air = as_vector(v_air, 6, "v_air")
+        H = self.air.mass_matrix(q_air)
+        S = self.air.frame_jacobian("foot_tip", q_air)
+        Hinv_St = np.linalg.solve(H, S.T)
+        dv = -S @ v_air
+        return Hinv_St @ np.linalg.solve(S @ Hinv_St, dv)
+
+    def impact_impulse(self, q_air, v_air) -> np.ndarray:
+        """Impulse of the floor on the foot tip during a plastic impact, (Px, Pz) in N s.
+
+        From Eq. (2): P = (S H⁻¹ Sᵀ)⁻¹ Δv.
+        """
+        q_air = as_vector(q_air, 6, "q_air")
+        v_air = as_vector(v_air, 6, "v_air")
+        H = self.air.mass_matrix(q_air)
+        S = self.air.frame_jacobian("foot_tip", q_air)
+        return np.linalg.solve(S @ np.linalg.solve(H, S.T), -S @ v_air)
+
+    def __repr__(self) -> str:
+        return f"Jumpbot(mass={self.mass:.3f} kg, source={self.description.source!r})"
+
+
+def load(path: str | Path | None = None) -> Jumpbot:
+    """Load the jumping robot: the shipped ``robot/jumpbot.urdf``, or another file of the same structure.
+
+    Raises:
+        DescriptionError: the file is not a valid description of this robot.
+    """
+    description = load_description(path, required_links=JUMPBOT_LINKS)
+    return Jumpbot(description)
+
+
+def load_planar(
+    path: str | Path,
+    *,
+    plane: tuple[int, int] = (0, 2),
+    actuated: tuple[str, ...] | None = None,
+) -> PlanarModel:
+    """Load any planar URDF robot (fixed base) as a :class:`PlanarModel`, after the description checks.
+
+    Args:
+        path: URDF file.
+        plane: world axes spanning the plane of motion; (0, 2) x-z, (1, 2) y-z, (0, 1) x-y.
+        actuated: driven joints; default all moving joints.
+    """
+    normal = np.cross(np.eye(3)[plane[0]], np.eye(3)[plane[1]])
+    description = load_description(path, plane_normal=normal)
+    try:
+        model = pin.buildModelFromXML(description.xml)
+    except Exception as exc:
+        raise DescriptionError(description.source, f"Pinocchio cannot build the model ({exc})") from exc
+    if actuated is None:
+        actuated = tuple(model.names[i] for i in range(1, model.njoints))
+    if not isinstance(plane, tuple) or len(plane) != 2:
+        raise InvalidArgumentError("plane", "expected a pair of world axis indices", plane)
+    return PlanarModel(model, actuated, plane=plane, name=Path(str(path)).stem)
