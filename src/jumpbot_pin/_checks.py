@@ -9,32 +9,48 @@ import numpy as np
 from .errors import InvalidArgumentError
 
 
-def as_vector(value, size: int, name: str) -> np.ndarray:
-    """Return ``value`` as a float64 vector of shape (size,), or raise InvalidArgumentError.
+_NUMERIC_KINDS = frozenset("fiu")
 
-    Finiteness is checked through one dot product (NaN and inf propagate), which costs far less than
-    ``np.isfinite(...).all()``; only on failure is the slower test run, to name the problem exactly.
-    """
+
+def _as_float_array(value, name: str, expected: str) -> np.ndarray:
+    """``value`` as a float64 array; InvalidArgumentError for strings, complex, booleans, None, objects."""
+    if type(value) is np.ndarray and value.dtype.char == "d":
+        return value
     try:
-        array = np.asarray(value, dtype=np.float64)
+        array = np.asarray(value)
+        if array.dtype.kind not in _NUMERIC_KINDS:
+            if array.dtype.kind != "O":
+                raise TypeError(f"entries of type {array.dtype} are not real numbers")
+            array = array.astype(np.float64)  # e.g. Python Decimals or Fractions; None fails here
+        else:
+            array = array.astype(np.float64, copy=False)
     except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(name, f"expected a numeric vector of length {size} ({exc})", value) from None
+        raise InvalidArgumentError(name, f"expected {expected} ({exc})", value) from None
+    return array
+
+
+def as_vector(value, size: int, name: str) -> np.ndarray:
+    """Return ``value`` as a finite float64 vector of shape (size,), or raise InvalidArgumentError.
+
+    Real numbers only: strings, booleans, complex numbers and None are rejected. Finiteness is checked
+    first through one sum of Python floats (NaN and inf propagate, overflow gives inf without a warning),
+    which costs a fraction of ``np.isfinite(...).all()``;
+    only when the sum is not finite is the exact test run, so finite vectors whose sum overflows still pass.
+    The returned array may be ``value`` itself (a float64 array is not copied); callers must not write to it.
+    """
+    array = _as_float_array(value, name, f"a real vector of length {size}")
     if array.shape != (size,):
         raise InvalidArgumentError(name, f"expected shape ({size},), got {array.shape}", value)
-    if not math.isfinite(array @ array):
+    if not math.isfinite(sum(array.tolist())):
         bad = np.flatnonzero(~np.isfinite(array))
         if bad.size:
             raise InvalidArgumentError(name, f"non-finite entries at index {bad.tolist()}", value)
-        raise InvalidArgumentError(name, "entries too large (their squares overflow)", value)
     return array
 
 
 def as_matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:
     """Return ``value`` as a finite float64 matrix of the given shape, or raise InvalidArgumentError."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgumentError(name, f"expected a numeric matrix of shape {shape} ({exc})", value) from None
+    array = _as_float_array(value, name, f"a real matrix of shape {shape}")
     if array.shape != shape:
         raise InvalidArgumentError(name, f"expected shape {shape}, got {array.shape}", value)
     if not np.all(np.isfinite(array)):
