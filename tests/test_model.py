@@ -393,6 +393,20 @@ def test_bad_arguments_raise_naming_the_argument(model, bad):
         assert f"'{argument}'" in str(info.value)
 
 
+def test_strided_and_big_endian_input_give_the_same_results(model, rng):
+    wide = rng.uniform(-1, 1, (2 * model.nq,))
+    q, v = wide[::2], wide[1::2]  # non-contiguous views
+    qc, vc = q.copy(), v.copy()
+    swapped = qc.astype(">f8")
+    tau = np.array([1.0, -2.0, 3.0])
+    np.testing.assert_array_equal(model.mass_matrix(q), model.mass_matrix(qc))
+    np.testing.assert_array_equal(model.mass_matrix(swapped), model.mass_matrix(qc))
+    np.testing.assert_array_equal(model.coriolis(q, v), model.coriolis(qc, vc))
+    np.testing.assert_array_equal(model.coriolis(swapped, vc.astype(">f8")), model.coriolis(qc, vc))
+    np.testing.assert_array_equal(model.forward_dynamics(q, v, tau[::-1][::-1]), model.forward_dynamics(qc, vc, tau))
+    np.testing.assert_array_equal(model.com_jacobian(swapped), model.com_jacobian(qc))
+
+
 def test_large_finite_input_is_accepted(model):
     # Finite entries whose squares or sum overflow are legal input (the check must not reject them).
     q = np.zeros(model.nq)

@@ -10,11 +10,12 @@ from .errors import InvalidArgumentError
 
 
 _NUMERIC_KINDS = frozenset("fiu")
+_FLOAT64 = np.dtype(np.float64)  # native byte order
 
 
 def _as_float_array(value, name: str, expected: str) -> np.ndarray:
     """``value`` as a float64 array; InvalidArgumentError for strings, complex, booleans, None, objects."""
-    if type(value) is np.ndarray and value.dtype.char == "d":
+    if type(value) is np.ndarray and value.dtype is _FLOAT64:
         return value
     try:
         array = np.asarray(value)
@@ -23,7 +24,7 @@ def _as_float_array(value, name: str, expected: str) -> np.ndarray:
                 raise TypeError(f"entries of type {array.dtype} are not real numbers")
             array = array.astype(np.float64)  # e.g. Python Decimals or Fractions; None fails here
         else:
-            array = array.astype(np.float64, copy=False)
+            array = array.astype(_FLOAT64, copy=False)  # also turns big-endian floats native
     except (TypeError, ValueError) as exc:
         raise InvalidArgumentError(name, f"expected {expected} ({exc})", value) from None
     return array
