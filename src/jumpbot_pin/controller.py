@@ -1,0 +1,275 @@
+"""Controllers of the jumping robot: the partitioned computed-torque law (Eqs. 9-10) and the jump controller.
+
+Computed torque on the partitioned model (Eq. 8, first ``n_passive`` coordinates unactuated):
+
+    τ2c = H_new q̈2c + C_new + g_new,                 (9)
+    q̈2c = q̈2d + Kp e + Kd ė,   e = q2d − q2,         (10)
+
+so that the actuated joints follow q̈2 = q̈2c exactly (for an exact model), and the passive coordinates follow
+through Eq. (6). Kp in 1/s², Kd in 1/s (they act on accelerations, not torques).
+
+:class:`JumpController` merges a ground and an air controller (the paper's Fig. 8) and adds a landing:
+- push-off (ground, before the first lift-off): Eqs. 9-10 on the ground model (q3 passive) tracking the
+  desired motion of :func:`~jumpbot_pin.trajectory.plan_push_off`;
+- flight (air): Eqs. 9-10 on the air model (q1, q2, q3 passive), the joints brought to rest and back to the
+  joint angles they had at lift-off — a path out and back along one line in joint space, so the body's net
+  rotation over the flight is zero (angular momentum about the COG is conserved and ≈ 0) and the foot tip
+  comes down under the COG;
+- landing and standing (ground, after touchdown; beyond the paper): Eq. 9 with q̈2c from the COG/trunk task
+  solver (:mod:`~jumpbot_pin.task_space`): the COG is braked along a quintic to a rest height, kept above the
+  tip by the centroidal balance law, and the trunk angle is held — q3 is controlled only indirectly, through
+  Eq. (6).
+
+Controllers take and return plain arrays: ``controller(t, phase, q, v) -> tau`` with q, v the (6,) air
+coordinates (on the ground q1, q2 = the pinned tip, v1 = v2 = 0) and tau the (3,) motor torques in N m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .errors import InvalidArgumentError
+from .robot import Jumpbot
+from .task_space import GroundTaskSolver, balance_gains
+from .trajectory import PushOffPlan, Quintic
+
+__all__ = [
+    "TrackingGains",
+    "LandingSettings",
+    "computed_torque",
+    "PartitionedComputedTorque",
+    "JointPD",
+    "JumpController",
+]
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """Gains of Eq. (10): q̈2c = q̈2d + kp e + kd ė, kp in 1/s², kd in 1/s (defaults: ω = 30 rad/s, ζ = 1)."""
+
+    kp: float = 900.0
+    kd: float = 60.0
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kd"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise InvalidArgumentError(name, "expected a finite non-negative gain", value)
+
+
+@dataclass(frozen=True)
+class LandingSettings:
+    """How the robot lands and stands (ground phase after touchdown).
+
+    Attributes:
+        depth: how far the COG sinks from touchdown to rest, m.
+        min_duration: shortest braking time, s; the time used is max(min_duration, 2.2 depth / v_td) so
+            the quintic braking profile does not overshoot.
+        balance_poles: poles (1/s) of the centroidal balance law on (x, ẋ, ℓ).
+        kp_height, kd_height: COG height tracking, 1/s², 1/s.
+        kp_trunk, kd_trunk: trunk angle hold, 1/s², 1/s.
+        flight_stop_time: time to bring the joints to rest after lift-off, s (capped to 40 % of the
+            predicted flight time).
+    """
+
+    depth: float = 0.10
+    min_duration: float = 0.15
+    balance_poles: tuple[float, float, float] = (-6.0, -7.0, -8.0)
+    kp_height: float = 400.0
+    kd_height: float = 40.0
+    kp_trunk: float = 400.0
+    kd_trunk: float = 40.0
+    flight_stop_time: float = 0.12
+
+
+def computed_torque(H, C, g, n_passive: int, q2, v2, q2d, v2d, a2d, kp: float, kd: float) -> np.ndarray:
+    """Eqs. (9)-(10): τ2c = H_new (q̈2d + kp (q2d − q2) + kd (q̇2d − q̇2)) + C_new + g_new; (m,).
+
+    A direct transcription for reference and tests; :class:`PartitionedComputedTorque` is the fast path.
+    """
+    from .partition import partition
+
+    H_new, C_new, g_new = partition(H, C, g, n_passive)
+    a2c = np.asarray(a2d) + kp * (np.asarray(q2d) - q2) + kd * (np.asarray(v2d) - v2)
+    return H_new @ a2c + C_new + g_new
+
+
+class PartitionedComputedTorque:
+    """Eqs. (8)-(10) on one Pinocchio model, fast: one CRBA and one RNEA call per step.
+
+    C_new + g_new is computed together from Pinocchio's non-linear effects n = C + g:
+    n_new = n2 − H21 H11⁻¹ n1.
+
+    Args:
+        model: the Pinocchio model (ground: 4 DOF; air: 6 DOF).
+        n_passive: number of leading unactuated coordinates (ground 1, air 3).
+    """
+
+    def __init__(self, model: pin.Model, n_passive: int) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.n_passive = int(n_passive)
+
+    def torque(self, q: np.ndarray, v: np.ndarray, a2c: np.ndarray) -> np.ndarray:
+        """τ2c of Eq. (9) for the control acceleration ``a2c`` of the actuated coordinates; (m,)."""
+        p = self.n_passive
+        H = pin.crba(self.model, self.data, q)
+        n = pin.nonLinearEffects(self.model, self.data, q, v)
+        coupling = np.linalg.solve(H[:p, :p], np.column_stack((H[:p, p:], n[:p])))
+        H21 = H[p:, :p]
+        return (H[p:, p:] - H21 @ coupling[:, :-1]) @ a2c + n[p:] - H21 @ coupling[:, -1]
+
+    def tracking_torque(self, q, v, q2d, v2d, a2d, gains: TrackingGains) -> np.ndarray:
+        """τ2c of Eqs. (9)-(10) tracking (q2d, q̇2d, q̈2d) of the actuated coordinates."""
+        p = self.n_passive
+        a2c = a2d + gains.kp * (q2d - q[p:]) + gains.kd * (v2d - v[p:])
+        return self.torque(q, v, a2c)
+
+
+class JointPD:
+    """Plain joint PD on the actuated joints, τ = Kp (q2d − q2) + Kd (q̇2d − q̇2): the baseline of Eq. (10).
+
+    Args:
+        reference: callable t → (q2d (3,), q̇2d (3,)), rad, rad/s.
+        kp: N m/rad. kd: N m s/rad.
+    """
+
+    def __init__(self, reference, kp: float = 150.0, kd: float = 6.0) -> None:
+        self.reference = reference
+        self.kp = float(kp)
+        self.kd = float(kd)
+
+    def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        q2d, v2d = self.reference(t)
+        return self.kp * (q2d - q[3:]) + self.kd * (v2d - v[3:])
+
+
+@dataclass
+class _Episode:
+    """Mutable bookkeeping of the jump controller across phases (reset by ``reset()``)."""
+
+    flown: bool = False
+    liftoff_time: float | None = None
+    touchdown_time: float | None = None
+    stop: Quintic | None = None
+    stop_start: float = 0.0
+    landing_height: Quintic | None = None
+    rest_height: float = 0.0
+    trunk_hold: float = 0.0
+    mode: str = "push_off"
+    modes: list = field(default_factory=list)
+
+
+class JumpController:
+    """The merged ground/air controller of a vertical jump (paper, Fig. 8) with landing.
+
+    Args:
+        robot: the :class:`~jumpbot_pin.robot.Jumpbot`.
+        plan: the desired push-off (:func:`~jumpbot_pin.trajectory.plan_push_off`).
+        gains: Eq. (10) gains used on the ground and in the air.
+        landing: :class:`LandingSettings`.
+
+    Call it as ``controller(t, phase, q, v) -> tau``. Attribute ``mode`` tells the current regime:
+    "push_off", "stop_on_ground" (push-off over but the foot still loaded), "flight", "landing".
+    """
+
+    def __init__(
+        self,
+        robot: Jumpbot,
+        plan: PushOffPlan,
+        gains: TrackingGains | None = None,
+        landing: LandingSettings | None = None,
+    ) -> None:
+        self.robot = robot
+        self.plan = plan
+        self.gains = gains or TrackingGains()
+        self.landing = landing or LandingSettings()
+        self.ground_law = PartitionedComputedTorque(robot.ground.model, 1)
+        self.air_law = PartitionedComputedTorque(robot.air.model, 3)
+        self.task = GroundTaskSolver(robot.ground.model)
+        self.gravity = 9.81
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode (call before reusing the controller for a new simulation)."""
+        self._episode = _Episode()
+
+    @property
+    def mode(self) -> str:
+        """Current regime: "push_off", "stop_on_ground", "flight" or "landing"."""
+        return self._episode.mode
+
+    @property
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """Air-coordinate state (q (6,), v (6,)) of the crouch the plan starts from (tip at the origin)."""
+        return self.robot.air_state(self.plan.q[0], self.plan.v[0])
+
+    def desired_joints(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired (q2d, q̇2d) of the push-off at time t (joints q4 … q6), for plots and the PD baseline."""
+        q, v, _ = self.plan.sample(t)
+        return q[1:], v[1:]
+
+    def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        ep = self._episode
+        if phase == "air":
+            return self._flight(t, q, v)
+        if ep.flown:
+            return self._landing(t, q, v)
+        if t <= self.plan.duration:
+            ep.mode = "push_off"
+            qd, vd, ad = self.plan.sample(t)
+            return self.ground_law.tracking_torque(q[2:], v[2:], qd[1:], vd[1:], ad[1:], self.gains)
+        # Push-off over, foot still loaded: bring the joints to rest; the foot unloads and the robot leaves.
+        if ep.stop is None:
+            ep.mode = "stop_on_ground"
+            ep.stop_start = self.plan.duration
+            ep.stop = Quintic.fit(
+                self.landing.flight_stop_time,
+                (self.plan.q[-1, 1:], self.plan.v[-1, 1:], np.zeros(3)),
+                (self.plan.q[-1, 1:], np.zeros(3), np.zeros(3)),
+            )
+        qd, vd, ad = ep.stop(t - ep.stop_start)
+        return self.ground_law.tracking_torque(q[2:], v[2:], qd, vd, ad, self.gains)
+
+    def _flight(self, t, q, v):
+        ep = self._episode
+        if not ep.flown or ep.mode != "flight":
+            ep.flown = True
+            ep.mode = "flight"
+            ep.liftoff_time = t
+            flight_time = max(2.0 * v[1] / self.gravity, 0.05) if v[1] > 0 else 0.05
+            duration = min(self.landing.flight_stop_time, 0.4 * flight_time)
+            ep.stop_start = t
+            ep.stop = Quintic.fit(duration, (q[3:], v[3:], np.zeros(3)), (q[3:], np.zeros(3), np.zeros(3)))
+        qd, vd, ad = ep.stop(t - ep.stop_start)
+        return self.air_law.tracking_torque(q, v, qd, vd, ad, self.gains)
+
+    def _landing(self, t, q, v):
+        ep = self._episode
+        qg, vg = q[2:], v[2:]
+        state = self.task.state(qg, vg)
+        settings = self.landing
+        if ep.mode != "landing":
+            ep.mode = "landing"
+            ep.touchdown_time = t
+            z, dz = state.com[1], min(state.com_velocity[1], 0.0)
+            duration = max(settings.min_duration, 2.2 * settings.depth / max(-dz, 1e-6))
+            ep.rest_height = z - settings.depth
+            ep.landing_height = Quintic.fit(duration, (z, dz, 0.0), (ep.rest_height, 0.0, 0.0))
+            ep.trunk_hold = state.trunk_angle
+        zd, dzd, ddzd = ep.landing_height(t - ep.touchdown_time)
+        if t - ep.touchdown_time > ep.landing_height.duration:
+            zd, dzd, ddzd = ep.rest_height, 0.0, 0.0
+        z, dz = state.com[1], state.com_velocity[1]
+        az = ddzd + settings.kp_height * (zd - z) + settings.kd_height * (dzd - dz)
+        omega2 = max((self.gravity + az) / max(z, 0.05), 1.0)
+        k1, k2, k3 = balance_gains(settings.balance_poles, omega2)
+        ell = state.angular_momentum / (self.task.mass * max(z, 0.05))
+        ax = -k1 * state.com[0] - k2 * state.com_velocity[0] - k3 * ell
+        at = settings.kp_trunk * (ep.trunk_hold - state.trunk_angle) - settings.kd_trunk * state.trunk_rate
+        acc = self.task.accelerations(qg, vg, np.array([ax, az]), at)
+        return self.ground_law.torque(qg, vg, acc[1:])
