@@ -3,3 +3,50 @@ number of degrees of freedom, and the cost of the project's API, simulation and 
 
 Run them all with ``python -m benchmarks`` (``--quick`` for a few-second smoke run, ``--only NAME``).
 """
+
+from __future__ import annotations
+
+import importlib
+import os
+import platform
+import sys
+
+__all__ = ["environment", "environment_line"]
+
+_PACKAGES = ("pinocchio", "numpy", "sympy", "mujoco", "matplotlib")
+
+
+def environment() -> dict[str, str]:
+    """Versions (python and the packages benchmarked) and machine, as strings; "absent" if not installed."""
+    info = {"python": platform.python_version()}
+    for name in _PACKAGES:
+        try:
+            info[name] = str(importlib.import_module(name).__version__)
+        except ImportError:
+            info[name] = "absent"
+    info["platform"] = platform.platform()
+    info["machine"] = platform.machine()
+    info["processor"] = _cpu_name()
+    info["cpu_count"] = str(os.cpu_count())
+    info["executable"] = sys.executable
+    return info
+
+
+def environment_line() -> str:
+    """One line naming the versions and the machine, printed with every result."""
+    e = environment()
+    return (
+        f"python {e['python']}, pin {e['pinocchio']}, numpy {e['numpy']}, sympy {e['sympy']}, "
+        f"mujoco {e['mujoco']}; {e['processor']} ({e['cpu_count']} CPUs), {e['platform']}"
+    )
+
+
+def _cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as handle:
+            for line in handle:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
