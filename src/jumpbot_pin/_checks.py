@@ -13,8 +13,11 @@ _NUMERIC_KINDS = frozenset("fiu")
 _FLOAT64 = np.dtype(np.float64)  # native byte order
 
 
-def _as_float_array(value, name: str, expected: str) -> np.ndarray:
-    """``value`` as a float64 array; InvalidArgumentError for strings, complex, booleans, None, objects."""
+def as_real_array(value, name: str, expected: str) -> np.ndarray:
+    """``value`` as a float64 array of any shape; InvalidArgumentError for strings, complex, booleans, None.
+
+    ``expected`` describes the wanted value in the message. A native float64 ndarray is returned as is.
+    """
     if type(value) is np.ndarray and value.dtype is _FLOAT64:
         return value
     try:
@@ -39,7 +42,7 @@ def as_vector(value, size: int, name: str) -> np.ndarray:
     only when the sum is not finite is the exact test run, so finite vectors whose sum overflows still pass.
     The returned array may be ``value`` itself (a float64 array is not copied); callers must not write to it.
     """
-    array = _as_float_array(value, name, f"a real vector of length {size}")
+    array = as_real_array(value, name, f"a real vector of length {size}")
     if array.shape != (size,):
         raise InvalidArgumentError(name, f"expected shape ({size},), got {array.shape}", value)
     if not math.isfinite(sum(array.tolist())):
@@ -51,7 +54,7 @@ def as_vector(value, size: int, name: str) -> np.ndarray:
 
 def as_matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:
     """Return ``value`` as a finite float64 matrix of the given shape, or raise InvalidArgumentError."""
-    array = _as_float_array(value, name, f"a real matrix of shape {shape}")
+    array = as_real_array(value, name, f"a real matrix of shape {shape}")
     if array.shape != shape:
         raise InvalidArgumentError(name, f"expected shape {shape}, got {array.shape}", value)
     if not np.all(np.isfinite(array)):

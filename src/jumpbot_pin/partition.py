@@ -14,10 +14,12 @@ gives a model of the actuated coordinates alone,
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
 
+from ._checks import as_real_array, as_vector
 from .errors import InvalidArgumentError
 
 __all__ = ["partition", "PartitionedDynamics", "passive_acceleration"]
@@ -41,9 +43,9 @@ class PartitionedDynamics:
 
 
 def _split(H, C, g, n_passive):
-    H = np.asarray(H, dtype=float)
-    C = np.asarray(C, dtype=float)
-    g = np.asarray(g, dtype=float)
+    H = as_real_array(H, "H", "a real square matrix")
+    C = as_real_array(C, "C", "a real vector")
+    g = as_real_array(g, "g", "a real vector")
     if H.ndim != 2 or H.shape[0] != H.shape[1]:
         raise InvalidArgumentError("H", f"expected a square matrix, got shape {H.shape}", H)
     n = H.shape[0]
@@ -51,7 +53,7 @@ def _split(H, C, g, n_passive):
         raise InvalidArgumentError("C", f"expected shape ({n},), got {C.shape}", C)
     if g.shape != (n,):
         raise InvalidArgumentError("g", f"expected shape ({n},), got {g.shape}", g)
-    if isinstance(n_passive, bool) or int(n_passive) != n_passive or not 0 < n_passive < n:
+    if not isinstance(n_passive, numbers.Integral) or isinstance(n_passive, bool) or not 0 < n_passive < n:
         raise InvalidArgumentError("n_passive", f"expected an integer between 1 and {n - 1}", n_passive)
     for name, value in (("H", H), ("C", C), ("g", g)):
         if not np.all(np.isfinite(value)):
@@ -102,9 +104,5 @@ def partition(H, C, g, n_passive: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
 def passive_acceleration(H, C, g, n_passive: int, actuated_acceleration) -> np.ndarray:
     """q̈1 of Eq. (6) for the given actuated acceleration q̈2; (n_passive,)."""
     terms = partition_terms(H, C, g, n_passive)
-    a2 = np.asarray(actuated_acceleration, dtype=float)
-    if a2.shape != (terms.H_new.shape[0],):
-        raise InvalidArgumentError(
-            "actuated_acceleration", f"expected shape ({terms.H_new.shape[0]},), got {a2.shape}", a2
-        )
+    a2 = as_vector(actuated_acceleration, terms.H_new.shape[0], "actuated_acceleration")
     return -terms.coupling @ a2 - terms.passive_bias
