@@ -25,7 +25,7 @@ DISTAL = {"foot": "ankle", "shank": "knee", "thigh": "hip", "trunk": "trunk_top"
 URDF_TEXT = DEFAULT_URDF.read_text(encoding="utf-8")
 
 
-# -- Tab. 1 round trip -------------------------------------------------------------------------------------
+# -- Tab. 1 round trip ---------------------------------------------------------------------------------------
 @pytest.mark.parametrize("link", list(TAB1))
 def test_tab1_read_back_from_pinocchio(robot, link):
     mass, length_mm, (cog_x_mm, cog_z_mm), inertia_kgmm2 = TAB1[link]
@@ -92,7 +92,7 @@ def test_zero_pose_points_straight_up(robot):
         pose = poses[link]
         assert pose.joint == pytest.approx([0.0, height], abs=1e-12)
         assert pose.angle == pytest.approx(0.0, abs=1e-12)
-        # Link z = x turned 90 deg CCW in the side view: up -> -x; so COG (x_l, z_l) -> world (-z_l, up + x_l).
+        # Link z = x turned 90 deg CCW in the side view: up -> -x; COG (x_l, z_l) -> world (-z_l, up + x_l).
         cog_x, cog_z = (c * 1e-3 for c in TAB1[link][2])
         assert pose.cog == pytest.approx([-cog_z, height + cog_x], abs=1e-12)
         height += TAB1[link][1] * 1e-3
@@ -144,9 +144,7 @@ def test_urdf_inertias_positive_definite_and_triangle():
 def _with_out_of_plane(xml: str, ixx_factor: float, izz_factor: float) -> str:
     def repl(match):
         ixx, iyy, izz = (float(match.group(k)) for k in ("ixx", "iyy", "izz"))
-        return (
-            f'ixx="{ixx * ixx_factor!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz * izz_factor!r}"'
-        )
+        return f'ixx="{ixx * ixx_factor!r}" ixy="0" ixz="0" iyy="{iyy!r}" iyz="0" izz="{izz * izz_factor!r}"'
 
     pattern = r'ixx="(?P<ixx>[^"]+)" ixy="0" ixz="0" iyy="(?P<iyy>[^"]+)" iyz="0" izz="(?P<izz>[^"]+)"'
     out, count = re.subn(pattern, repl, xml)
@@ -159,7 +157,9 @@ def test_out_of_plane_inertia_does_not_change_planar_dynamics(robot, tmp_path, r
     path = tmp_path / "other.urdf"
     path.write_text(_with_out_of_plane(URDF_TEXT, 1.7, 0.8), encoding="utf-8")
     other = jumpbot_pin.load(path)
-    assert other.air.model.inertias[3].inertia[0, 0] != pytest.approx(robot.air.model.inertias[3].inertia[0, 0])
+    assert other.air.model.inertias[3].inertia[0, 0] != pytest.approx(
+        robot.air.model.inertias[3].inertia[0, 0]
+    )
     for _ in range(5):
         q = rng.uniform(-1.5, 1.5, 6)
         v = rng.normal(size=6)
@@ -207,7 +207,10 @@ BROKEN = {
     "unparseable": (lambda x: x[: len(x) // 2], None),
     "not_a_robot": (lambda x: "<?xml version='1.0'?><model name='x'/>", None),
     "missing_link": (lambda x: _remove_link(x, "trunk"), "trunk"),
-    "missing_parent_link": (lambda x: _edit_joint(x, "knee", '<parent link="shank"/>', '<parent link="shin"/>'), "knee"),
+    "missing_parent_link": (
+        lambda x: _edit_joint(x, "knee", '<parent link="shank"/>', '<parent link="shin"/>'),
+        "knee",
+    ),
     "zero_mass": (lambda x: _edit_link(x, "shank", 'mass value="0.963"', 'mass value="0"'), "shank"),
     "negative_mass": (lambda x: _edit_link(x, "thigh", 'mass value="1.033"', 'mass value="-1.033"'), "thigh"),
     "non_pd_inertia": (lambda x: _edit_link(x, "trunk", 'iyy="0.020366"', 'iyy="-0.020366"'), "trunk"),
@@ -216,15 +219,27 @@ BROKEN = {
         "foot",
     ),
     "triangle_inequality": (lambda x: _edit_link(x, "foot", 'ixx="0.0002114"', 'ixx="0.003"'), "foot"),
-    "revolute_axis_in_plane": (lambda x: _edit_joint(x, "knee", 'axis xyz="0 -1 0"', 'axis xyz="1 0 0"'), "knee"),
-    "revolute_axis_tilted": (lambda x: _edit_joint(x, "hip", 'axis xyz="0 -1 0"', 'axis xyz="0 -1 0.1"'), "hip"),
+    "revolute_axis_in_plane": (
+        lambda x: _edit_joint(x, "knee", 'axis xyz="0 -1 0"', 'axis xyz="1 0 0"'),
+        "knee",
+    ),
+    "revolute_axis_tilted": (
+        lambda x: _edit_joint(x, "hip", 'axis xyz="0 -1 0"', 'axis xyz="0 -1 0.1"'),
+        "hip",
+    ),
     "revolute_origin_tilts_axis": (
         lambda x: _edit_joint(x, "ankle", 'rpy="0 0 0"', 'rpy="0.2 0 0"'),
         "ankle",
     ),
-    "prismatic_axis_out_of_plane": (lambda x: _edit_joint(x, "tip_x", 'axis xyz="1 0 0"', 'axis xyz="0 1 0"'), "tip_x"),
+    "prismatic_axis_out_of_plane": (
+        lambda x: _edit_joint(x, "tip_x", 'axis xyz="1 0 0"', 'axis xyz="0 1 0"'),
+        "tip_x",
+    ),
     "continuous_joint": (lambda x: _edit_joint(x, "hip", 'type="revolute"', 'type="continuous"'), "hip"),
-    "limits_reversed": (lambda x: _edit_joint(x, "knee", 'lower="-0.1" upper="2.6"', 'lower="2.6" upper="-0.1"'), "knee"),
+    "limits_reversed": (
+        lambda x: _edit_joint(x, "knee", 'lower="-0.1" upper="2.6"', 'lower="2.6" upper="-0.1"'),
+        "knee",
+    ),
 }
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
 
 from jumpbot_pin import CONTACT_POINTS, JUMPBOT_LINKS, InvalidArgumentError
@@ -79,7 +78,9 @@ def test_frame_drift_matches_finite_differences(model, rng):
     # J̇ q̇ = d/dε J(q + ε q̇) q̇ at ε = 0.
     for q, v in _states(model, rng, count=3):
         for frame in ("trunk_top", "heel"):
-            fd = _fd_jacobian(lambda e, f=frame: model.frame_jacobian(f, q + e[0] * v) @ v, np.zeros(1))[:, 0]
+            fd = _fd_jacobian(
+                lambda e, f=frame, q=q, v=v: model.frame_jacobian(f, q + e[0] * v) @ v, np.zeros(1)
+            )[:, 0]
             np.testing.assert_allclose(model.frame_drift(frame, q, v), fd, atol=1e-7)
 
 
@@ -96,7 +97,8 @@ def test_com_acceleration_matches_finite_differences(model, rng):
     for q, v in _states(model, rng, count=3):
         a = rng.normal(size=model.nv)
         fd = _fd_jacobian(
-            lambda e: model.com_jacobian(q + e[0] * v + 0.5 * e[0] ** 2 * a) @ (v + e[0] * a), np.zeros(1)
+            lambda e, q=q, v=v, a=a: model.com_jacobian(q + e[0] * v + 0.5 * e[0] ** 2 * a) @ (v + e[0] * a),
+            np.zeros(1),
         )[:, 0]
         np.testing.assert_allclose(model.com_acceleration(q, v, a), fd, atol=1e-7)
 
@@ -124,7 +126,7 @@ def test_air_foot_tip_is_q1_q2(robot, rng):
         np.testing.assert_allclose(robot.air.foot_tip(q), q[:2], atol=1e-15)
 
 
-# -- Eq. (1) terms ---------------------------------------------------------------------------------------------
+# -- Eq. (1) terms -------------------------------------------------------------------------------------------
 def test_mass_matrix_symmetric_positive_definite(model, rng):
     for q, _ in _states(model, rng):
         H = model.mass_matrix(q)
@@ -141,7 +143,9 @@ def test_coriolis_matches_christoffel_symbols(model, rng):
 
 def test_coriolis_is_quadratic_in_v(model, rng):
     for q, v in _states(model, rng, count=2):
-        np.testing.assert_allclose(model.coriolis(q, 3.0 * v), 9.0 * model.coriolis(q, v), rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(
+            model.coriolis(q, 3.0 * v), 9.0 * model.coriolis(q, v), rtol=1e-12, atol=1e-13
+        )
         np.testing.assert_allclose(model.coriolis(q, np.zeros(model.nv)), 0.0, atol=1e-15)
 
 
@@ -214,7 +218,9 @@ def test_ground_pivot_offsets_positions_only(robot, rng):
     v = rng.normal(size=4)
     np.testing.assert_allclose(moved.com(q), robot.ground.com(q) + [0.3, -0.2], atol=1e-15)
     np.testing.assert_allclose(moved.foot_tip(q), [0.3, -0.2])
-    np.testing.assert_allclose(moved.link_poses(q)["trunk"].distal, robot.ground.link_poses(q)["trunk"].distal + [0.3, -0.2])
+    np.testing.assert_allclose(
+        moved.link_poses(q)["trunk"].distal, robot.ground.link_poses(q)["trunk"].distal + [0.3, -0.2]
+    )
     np.testing.assert_array_equal(moved.mass_matrix(q), robot.ground.mass_matrix(q))
     np.testing.assert_array_equal(moved.coriolis(q, v), robot.ground.coriolis(q, v))
     assert moved.potential_energy(q) == pytest.approx(robot.mass * GRAVITY * moved.com(q)[1], rel=1e-12)
@@ -245,7 +251,7 @@ def test_centroidal_angular_momentum_from_link_sum(robot, model, rng):
         assert model.centroidal_angular_momentum(q, v) == pytest.approx(total, rel=1e-7, abs=1e-9)
 
 
-# -- free fall -----------------------------------------------------------------------------------------------------
+# -- free fall -----------------------------------------------------------------------------------------------
 def test_free_fall_conserves_energy_and_momentum(robot):
     air = robot.air
     q = np.array([0.0, 0.5, 0.3, -0.8, 1.2, -0.9])
@@ -281,7 +287,7 @@ def test_free_fall_conserves_energy_and_momentum(robot):
     assert worst_c < 1e-9
 
 
-# -- arrays in, arrays out ---------------------------------------------------------------------------------------
+# -- arrays in, arrays out -----------------------------------------------------------------------------------
 def _buffers(model):
     data = model.data
     out = [data.M, data.g, data.nle, data.ddq, data.tau, data.Jcom, data.J, data.C, data.Ag]
@@ -351,7 +357,9 @@ def test_results_are_deterministic_and_inputs_untouched(model, rng):
 def test_accepts_lists_and_integer_arrays(model):
     q = [0] * model.nq
     np.testing.assert_array_equal(model.mass_matrix(q), model.mass_matrix(np.zeros(model.nq)))
-    np.testing.assert_array_equal(model.gravity(np.zeros(model.nq, dtype=int)), model.gravity(np.zeros(model.nq)))
+    np.testing.assert_array_equal(
+        model.gravity(np.zeros(model.nq, dtype=int)), model.gravity(np.zeros(model.nq))
+    )
 
 
 BAD_VECTORS = {
@@ -403,7 +411,9 @@ def test_strided_and_big_endian_input_give_the_same_results(model, rng):
     np.testing.assert_array_equal(model.mass_matrix(swapped), model.mass_matrix(qc))
     np.testing.assert_array_equal(model.coriolis(q, v), model.coriolis(qc, vc))
     np.testing.assert_array_equal(model.coriolis(swapped, vc.astype(">f8")), model.coriolis(qc, vc))
-    np.testing.assert_array_equal(model.forward_dynamics(q, v, tau[::-1][::-1]), model.forward_dynamics(qc, vc, tau))
+    np.testing.assert_array_equal(
+        model.forward_dynamics(q, v, tau[::-1][::-1]), model.forward_dynamics(qc, vc, tau)
+    )
     np.testing.assert_array_equal(model.com_jacobian(swapped), model.com_jacobian(qc))
 
 

@@ -111,7 +111,7 @@ def test_bad_arguments(robot, call, argument):
     assert info.value.argument == argument
 
 
-# -- impact ------------------------------------------------------------------------------------------------------
+# -- impact --------------------------------------------------------------------------------------------------
 def test_s_from_frame_jacobian_is_eq3(robot, rng):
     for q, _ in _air_states(rng, count=5):
         np.testing.assert_array_equal(robot.air.frame_jacobian("foot_tip", q), S_EQ3)
@@ -151,7 +151,9 @@ def test_impact_equals_pinocchio_impulse_dynamics(robot, rng):
         scale = np.abs(v).max()
         np.testing.assert_allclose(robot.impact(q, v), expected, rtol=1e-9, atol=1e-10 * scale)
         # its impulse is ours too (same sign: the floor on the robot)
-        np.testing.assert_allclose(robot.impact_impulse(q, v), np.array(data.impulse_c), rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(
+            robot.impact_impulse(q, v), np.array(data.impulse_c), rtol=1e-8, atol=1e-10
+        )
 
 
 def test_impact_keeps_joint_momenta_and_is_a_projection(robot, rng):

@@ -8,7 +8,6 @@ import numpy as np
 
 from .errors import InvalidArgumentError
 
-
 _NUMERIC_KINDS = frozenset("fiu")
 _FLOAT64 = np.dtype(np.float64)  # native byte order
 
@@ -69,5 +68,7 @@ def as_positive(value, name: str, *, allow_zero: bool = False) -> float:
     except (TypeError, ValueError):
         raise InvalidArgumentError(name, "expected a number", value) from None
     if not math.isfinite(number) or number < 0.0 or (number == 0.0 and not allow_zero):
-        raise InvalidArgumentError(name, f"expected a finite {'non-negative' if allow_zero else 'positive'} number", value)
+        raise InvalidArgumentError(
+            name, f"expected a finite {'non-negative' if allow_zero else 'positive'} number", value
+        )
     return number

@@ -195,7 +195,8 @@ def load_description(
         children.add(info.child)
         if info.type not in _SUPPORTED_JOINTS:
             hint = (
-                " (Pinocchio turns it into a unit-circle joint with two coordinates; use revolute with limits)"
+                " (Pinocchio turns it into a unit-circle joint with two coordinates;"
+                " use revolute with limits)"
                 if info.type == "continuous"
                 else ""
             )
@@ -232,14 +233,17 @@ def _check_inertial(link: str, inertial) -> Inertial:
     if c > a + b + 1e-9 * scale:
         raise DescriptionError(
             link,
-            f"inertia breaks the triangle inequality: {c:.6g} > {a:.6g} + {b:.6g} kg m^2 (no rigid body has it)",
+            f"inertia breaks the triangle inequality: {c:.6g} > {a:.6g} + {b:.6g} kg m^2"
+            " (no rigid body has it)",
         )
     return Inertial(mass=mass, com=origin[:3, 3].copy(), inertia=inertia)
 
 
 def _joint_info(joint) -> JointInfo:
-    axis = np.zeros(3) if joint.type == "fixed" else np.asarray(
-        joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float
+    axis = (
+        np.zeros(3)
+        if joint.type == "fixed"
+        else np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
     )
     origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
     limit = joint.limit

@@ -85,7 +85,9 @@ class PlanarModel:
             )
         a, b = plane
         if {a, b} - {0, 1, 2} or a == b:
-            raise InvalidArgumentError("plane", "expected two different world axis indices out of 0, 1, 2", plane)
+            raise InvalidArgumentError(
+                "plane", "expected two different world axis indices out of 0, 1, 2", plane
+            )
         self.name = name
         self.model = model
         self.data = model.createData()
@@ -171,8 +173,9 @@ class PlanarModel:
         """q̈ = H⁻¹(B τ − C − g) of Eq. (1), by the articulated body algorithm; (nv,).
 
         Args:
-            q: (nq,) coordinates. v: (nv,) velocities. tau: (n_act,) motor torques in the order of
-                ``actuated_joint_names``, N m.
+            q: (nq,) coordinates.
+            v: (nv,) velocities.
+            tau: (n_act,) motor torques in the order of ``actuated_joint_names``, N m.
         """
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")

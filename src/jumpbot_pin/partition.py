@@ -91,7 +91,9 @@ def partition(H, C, g, n_passive: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     """(H_new, C_new, g_new) of Eq. (8) for a model whose first ``n_passive`` coordinates are unactuated.
 
     Args:
-        H: (n, n) inertia matrix. C: (n,) Coriolis/centrifugal vector. g: (n,) gravity vector.
+        H: (n, n) inertia matrix.
+        C: (n,) Coriolis/centrifugal vector.
+        g: (n,) gravity vector.
         n_passive: number of leading unactuated coordinates, 1 ≤ n_passive < n.
 
     Returns:

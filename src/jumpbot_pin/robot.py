@@ -141,7 +141,10 @@ class GroundModel(_JumpbotModel):
 
     def potential_energy(self, q) -> float:
         """M g z_COG with the pivot height included, J."""
-        return super().potential_energy(q) + self.total_mass * float(-self.model.gravity.linear[2]) * self.pivot[1]
+        return (
+            super().potential_energy(q)
+            + self.total_mass * float(-self.model.gravity.linear[2]) * self.pivot[1]
+        )
 
     def foot_tip(self, q) -> np.ndarray:
         """World (x, z) of the foot tip: the pivot, (2,), m (checked against q for shape only)."""
@@ -219,7 +222,9 @@ class Jumpbot:
         the contact force. Fz > 0: the floor pushes the robot up; Fz ≤ 0: it would lift off.
 
         Args:
-            q: (4,) ground coordinates (q3 … q6). v: (4,) their rates. tau: (3,) motor torques, N m.
+            q: (4,) ground coordinates (q3 … q6).
+            v: (4,) their rates.
+            tau: (3,) motor torques, N m.
             pivot: (2,) where the tip is pinned (does not change the force).
         """
         q = as_vector(q, 4, "q")
@@ -274,7 +279,8 @@ class Jumpbot:
             Δq̇ = H⁻¹ Sᵀ (S H⁻¹ Sᵀ)⁻¹ Δv,   Δv = −S q̇⁻   (the tip stops: S q̇⁺ = 0)
 
         Args:
-            q_air: (6,) air coordinates at the impact. v_air: (6,) velocities just before it.
+            q_air: (6,) air coordinates at the impact.
+            v_air: (6,) velocities just before it.
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
@@ -328,6 +334,15 @@ def load_planar(
         plane: world axes spanning the plane of motion; (0, 2) x-z, (1, 2) y-z, (0, 1) x-y.
         actuated: driven joints; default all moving joints.
     """
+    if (
+        not isinstance(plane, tuple)
+        or len(plane) != 2
+        or not all(isinstance(i, int) and not isinstance(i, bool) and 0 <= i <= 2 for i in plane)
+        or plane[0] == plane[1]
+    ):
+        raise InvalidArgumentError(
+            "plane", "expected a pair of two different world axis indices out of 0, 1, 2", plane
+        )
     normal = np.cross(np.eye(3)[plane[0]], np.eye(3)[plane[1]])
     description = load_description(path, plane_normal=normal)
     try:
@@ -336,6 +351,4 @@ def load_planar(
         raise DescriptionError(description.source, f"Pinocchio cannot build the model ({exc})") from exc
     if actuated is None:
         actuated = tuple(model.names[i] for i in range(1, model.njoints))
-    if not isinstance(plane, tuple) or len(plane) != 2:
-        raise InvalidArgumentError("plane", "expected a pair of world axis indices", plane)
     return PlanarModel(model, actuated, plane=plane, name=Path(str(path)).stem)
