@@ -39,18 +39,23 @@ import signal
 import subprocess
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import meshcat
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 import umsgpack
 import zmq
-from meshcat.animation import Animation, AnimationFrameVisualizer
-from pinocchio.visualize import MeshcatVisualizer
+
+with warnings.catch_warnings():
+    # meshcat 0.3.2 imports zmq.eventloop.ioloop, deprecated since pyzmq 17; nothing here uses it.
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat
+    import meshcat.geometry as mg
+    from meshcat.animation import Animation, AnimationFrameVisualizer
+    from pinocchio.visualize import MeshcatVisualizer
 
 from ._checks import as_positive, as_vector
 from .description import DEFAULT_URDF
@@ -131,7 +136,9 @@ class _Track:
             raise InvalidArgumentError("result.phase", f"expected shape ({n},), got {phase.shape}", phase)
         unknown = sorted(set(phase.tolist()) - {"ground", "air"})
         if unknown:
-            raise InvalidArgumentError("result.phase", f"unknown phases {unknown} (expected ground/air)", phase)
+            raise InvalidArgumentError(
+                "result.phase", f"unknown phases {unknown} (expected ground/air)", phase
+            )
         return cls(t=t, q=q, com=com, grf=grf, air=phase == "air")
 
     def frames(self, fps: float, speed: float) -> np.ndarray:
@@ -287,7 +294,9 @@ class _Window:
         return self.mirror.html()
 
     def get_image(self):
-        raise ViewerError("capturing an image from a live viewer is not supported (it blocks without a browser)")
+        raise ViewerError(
+            "capturing an image from a live viewer is not supported (it blocks without a browser)"
+        )
 
     def open(self):
         if self.web_url is None:
@@ -397,8 +406,10 @@ def _y_to_direction(angle: float) -> np.ndarray:
 
 
 class _Target:
-    """One place drawing goes: the live scene, or one frame of an animation (which has no scale in its
-    transforms and a three-argument ``set_property``)."""
+    """One place drawing goes: the live scene, or one frame of an animation.
+
+    An animation frame keeps no scale in its transforms and has a three-argument ``set_property``.
+    """
 
     def __init__(self, node) -> None:
         self.node = node
@@ -462,7 +473,9 @@ class JumpViewer:
         self.force_scale = as_positive(force_scale, "force_scale")
         timeout = as_positive(timeout, "timeout")
         if offline and (zmq_url is not None or open):
-            raise InvalidArgumentError("offline", "an offline viewer takes no zmq_url and cannot open a page", offline)
+            raise InvalidArgumentError(
+                "offline", "an offline viewer takes no zmq_url and cannot open a page", offline
+            )
         model = robot.air.model
         urdf = str(DEFAULT_URDF if urdf is None else urdf)
         try:
@@ -535,9 +548,7 @@ class JumpViewer:
         root = vis[_ROOT]
         root["floor"].set_object(mg.Box([1.0, 0.2, 0.01]), mg.MeshLambertMaterial(color=_hex(_FLOOR_COLOUR)))
         for name, colour in (("ground", GROUND_COLOUR), ("air", AIR_COLOUR)):
-            root[f"cog/{name}"].set_object(
-                mg.Sphere(_COG_RADIUS), mg.MeshLambertMaterial(color=_hex(colour))
-            )
+            root[f"cog/{name}"].set_object(mg.Sphere(_COG_RADIUS), mg.MeshLambertMaterial(color=_hex(colour)))
         material = mg.MeshLambertMaterial(color=_hex(_FORCE_COLOUR))
         root["grf/shaft"].set_object(mg.Cylinder(1.0, _SHAFT_RADIUS), material)
         root["grf/head"].set_object(
@@ -676,8 +687,7 @@ class JumpViewer:
         self._frame(track)
         if len(track.t) > 1:
             self.draw_trace(track.com)
-        first = 0
-        self._draw(_Target(self.meshcat), track.q[first], track.com[first], track.grf[first], bool(track.air[first]))
+        self._draw(_Target(self.meshcat), track.q[0], track.com[0], track.grf[0], bool(track.air[0]))
         anim = Animation(default_framerate=fps)
         for k, i in enumerate(track.frames(fps, speed)):
             with anim.at_frame(self.meshcat, k) as frame:
@@ -739,10 +749,12 @@ def record_html(
     1 MB plus ~1 kB per frame) and plays the animation when opened. No server or browser is involved.
 
     Args:
-        robot: :class:`~jumpbot_pin.robot.Jumpbot`. result: a simulation result (see the module doc).
+        robot: :class:`~jumpbot_pin.robot.Jumpbot`.
+        result: a simulation result (see the module doc).
         path: the .html file to write (its folder is created).
-        fps: animation frames per second of animation time. speed: result time per animation time
-            (0.25: four times slower than real time). loop: repeat the animation.
+        fps: animation frames per second of animation time.
+        speed: result time per animation time (0.25: four times slower than real time).
+        loop: repeat the animation (else play it once).
         force_scale: ground-reaction arrow length per newton, m/N.
     """
     path = Path(path)
@@ -848,13 +860,16 @@ def screenshot_html(
 
 
 def _run_browser(args: list[str], timeout: float) -> None:
-    proc = subprocess.Popen(
-        args,
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        start_new_session=True,
-    )
+    try:
+        proc = subprocess.Popen(
+            args,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        raise ViewerError(f"cannot start the browser {args[0]} ({exc})") from exc
     try:
         _, err = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
