@@ -8,9 +8,11 @@ of 2, 3, … 10 DOF and found the symbolic code of SD/FAST orders of magnitude f
 2. ``pinocchio``: bare Pinocchio ``crba`` / ``rnea`` / ``aba``,
 3. ``textbook``: a textbook recursive Newton–Euler in numpy (:mod:`benchmarks.textbook_rnea`, the
    Robotics-toolbox way),
-4. ``sympy``: closed-form equations derived with sympy and lambdified (:mod:`benchmarks.symbolic`, the
-   SD/FAST way),
-5. ``mujoco``: MuJoCo, when importable (``mj_crb`` + ``mj_fullM`` / ``mj_inverse`` / ``mj_forward``),
+4. ``sympy``: closed-form equations derived with sympy (Lagrange) and lambdified in joint coordinates
+   (:mod:`benchmarks.symbolic`, the SD/FAST way done naively: the expanded expressions grow as n⁴),
+5. ``sympy_codegen``: the same derivation printed as straight-line Python with common subexpressions and
+   the change to joint coordinates done by suffix sums (O(n²) code, closer to what SD/FAST generates),
+6. ``mujoco``: MuJoCo, when importable (``mj_crb`` + ``mj_fullM`` / ``mj_inverse`` / ``mj_forward``),
 
 and each is timed for the mass matrix H(q), inverse dynamics τ(q, q̇, q̈) and forward dynamics q̈(q, q̇, τ),
 called from Python. Every tool's results are checked equal to bare Pinocchio's (to 1e-9, relative to the
@@ -33,7 +35,7 @@ import pinocchio as pin
 
 from . import environment, environment_line
 from .chains import DEFAULT_CHAIN, ChainParameters, chain_mjcf, chain_model, chain_urdf, random_state
-from .symbolic import symbolic_chain
+from .symbolic import generated_chain, symbolic_chain
 from .textbook_rnea import TextbookChain
 
 __all__ = [
@@ -108,6 +110,7 @@ class Fig3Result:
     records: list[Record]
     derivation_time: dict[int, float]
     lambdify_time: dict[int, float]
+    codegen_time: dict[int, float] = field(default_factory=dict)
     skipped: list[str] = field(default_factory=list)
     max_error: dict[str, float] = field(default_factory=dict)
 
@@ -171,6 +174,17 @@ def _sympy_tool(n: int, params: ChainParameters) -> Tool:
     )
 
 
+def _codegen_tool(n: int, params: ChainParameters) -> Tool:
+    chain = generated_chain(n, params)
+    return Tool(
+        "sympy_codegen",
+        chain.mass_matrix,
+        chain.inverse_dynamics,
+        chain.forward_dynamics,
+        "Lagrange, cse + generated Python (math)",
+    )
+
+
 def _mujoco_tool(n: int, params: ChainParameters) -> Tool:
     import mujoco
 
@@ -208,6 +222,7 @@ _BUILDERS = {
     "pinocchio": _pinocchio_tool,
     "textbook": _textbook_tool,
     "sympy": _sympy_tool,
+    "sympy_codegen": _codegen_tool,
     "mujoco": _mujoco_tool,
 }
 TOOL_NAMES = tuple(_BUILDERS)
@@ -324,7 +339,7 @@ def measure(
     global _LAST
     rng = np.random.default_rng(seed)
     records: list[Record] = []
-    derivation, lambdify = {}, {}
+    derivation, lambdify, codegen = {}, {}, {}
     max_error: dict[str, float] = {}
     skipped = [] if ("mujoco" not in names or mujoco_available()) else ["mujoco (not installed)"]
     for n in ns:
@@ -332,6 +347,8 @@ def measure(
         if "sympy" in names:
             chain = symbolic_chain(n, params)
             derivation[n], lambdify[n] = chain.derivation_time, chain.lambdify_time
+        if "sympy_codegen" in names:
+            codegen[n] = generated_chain(n, params).lambdify_time
         for tool, error in check_agreement(tools, n, rng).items():
             max_error[tool] = max(max_error.get(tool, 0.0), error)
         q, v, a = random_state(n, rng)
@@ -345,7 +362,7 @@ def measure(
         timed = time_interleaved(calls, runs, target, seed=n)
         for (tool_name, function), (med, q1, q3, count) in timed.items():
             records.append(Record(n, tool_name, function, med, q1, q3, count, runs))
-    _LAST = Fig3Result(records, derivation, lambdify, skipped, max_error)
+    _LAST = Fig3Result(records, derivation, lambdify, codegen, skipped, max_error)
     return _LAST
 
 
@@ -382,9 +399,10 @@ def markdown_table(result: Fig3Result) -> str:
     if result.derivation_time:
         lines += [
             "",
-            "sympy derivation + code generation, s: "
+            "sympy derivation + lambdify (+ straight-line code generation), s: "
             + ", ".join(
                 f"n={n}: {result.derivation_time[n]:.2f} + {result.lambdify_time[n]:.2f}"
+                + (f" (+ {result.codegen_time[n]:.2f})" if n in result.codegen_time else "")
                 for n in sorted(result.derivation_time)
             ),
         ]
@@ -396,6 +414,7 @@ _STYLE = {
     "pinocchio": dict(marker="s", color="tab:green"),
     "textbook": dict(marker="^", color="tab:red"),
     "sympy": dict(marker="D", color="tab:purple"),
+    "sympy_codegen": dict(marker="P", color="tab:brown"),
     "mujoco": dict(marker="v", color="tab:orange"),
 }
 
@@ -433,6 +452,7 @@ def save_json(result: Fig3Result, path: Path) -> Path:
         "records": [asdict(r) for r in result.records],
         "sympy_derivation_s": result.derivation_time,
         "sympy_lambdify_s": result.lambdify_time,
+        "sympy_codegen_s": result.codegen_time,
         "max_relative_error_vs_pinocchio": result.max_error,
         "skipped": result.skipped,
     }

@@ -21,23 +21,54 @@ Derivations are cached per (n, parameters) within a process; :attr:`SymbolicChai
 
 from __future__ import annotations
 
+import math
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
 
 from .chains import DEFAULT_CHAIN, ChainParameters
 
-__all__ = ["SymbolicChain", "symbolic_chain", "derive_chain_equations"]
+__all__ = [
+    "AbsoluteEquations",
+    "GeneratedChain",
+    "SymbolicChain",
+    "derive_absolute",
+    "derive_chain_equations",
+    "generate_source",
+    "generated_chain",
+    "symbolic_chain",
+]
 
 
-def derive_chain_equations(n: int, params: ChainParameters = DEFAULT_CHAIN):
-    """Symbolic H(q) (n x n) and C(q, q̇) + g(q) (n,) of the n-link chain, in joint coordinates.
+@dataclass(frozen=True)
+class AbsoluteEquations:
+    """Lagrange's equations of the chain in absolute link angles: M(θ) θ̈ + C(θ, θ̇) + g(θ) = Q.
 
-    Returns:
-        (q, v, H, bias): tuples of the q and q̇ symbols, the sympy Matrix H and the sympy Matrix C + g.
+    Attributes:
+        theta, omega: tuples of the n symbols θ_a and θ̇_a.
+        mass: (n, n) sympy Matrix M(θ); entries K_ab cos(θ_a − θ_b) (+ I on the diagonal).
+        coriolis: (n, 1) sympy Matrix C(θ, θ̇), by Christoffel symbols.
+        gravity: (n, 1) sympy Matrix g(θ) = ∂V/∂θ.
+        seconds: time the derivation took, s.
     """
+
+    theta: tuple
+    omega: tuple
+    mass: sp.Matrix
+    coriolis: sp.Matrix
+    gravity: sp.Matrix
+    seconds: float
+
+
+@lru_cache(maxsize=None)
+def derive_absolute(n: int, params: ChainParameters = DEFAULT_CHAIN) -> AbsoluteEquations:
+    """Derive :class:`AbsoluteEquations` for n links (cached per process; ``seconds`` is the first cost)."""
+    start = time.perf_counter()
     m, l, c, inertia, grav = (
         sp.nsimplify(params.mass),
         sp.nsimplify(params.length),
@@ -51,8 +82,13 @@ def derive_chain_equations(n: int, params: ChainParameters = DEFAULT_CHAIN):
     mass = sp.zeros(n, n)
     for i in range(n):
         weights = [l] * i + [c]  # w_ia for a = 0..i
-        jv = sp.Matrix([[-weights[a] * sp.sin(th[a]) for a in range(i + 1)] + [0] * (n - i - 1),
-                        [weights[a] * sp.cos(th[a]) for a in range(i + 1)] + [0] * (n - i - 1)])
+        pad = [0] * (n - i - 1)
+        jv = sp.Matrix(
+            [
+                [-weights[a] * sp.sin(th[a]) for a in range(i + 1)] + pad,
+                [weights[a] * sp.cos(th[a]) for a in range(i + 1)] + pad,
+            ]
+        )
         jw = sp.zeros(1, n)
         jw[i] = 1  # link i turns at θ̇_i in absolute angles
         mass += m * (jv.T * jv) + inertia * (jw.T * jw)
@@ -81,18 +117,30 @@ def derive_chain_equations(n: int, params: ChainParameters = DEFAULT_CHAIN):
     # gravity: V = Σ_i m g z_i, z_i = Σ_{a<i} l sin θ_a + c sin θ_i
     potential = sum(m * grav * (sum(l * sp.sin(th[a]) for a in range(i)) + c * sp.sin(th[i])) for i in range(n))
     grav_vec = sp.Matrix([sp.diff(potential, th[a]) for a in range(n)])
-    # to joint coordinates
+    return AbsoluteEquations(th, w, mass, cor, grav_vec, time.perf_counter() - start)
+
+
+def derive_chain_equations(n: int, params: ChainParameters = DEFAULT_CHAIN):
+    """Symbolic H(q) (n x n) and C(q, q̇) + g(q) (n,) of the n-link chain, in joint coordinates.
+
+    H = Sᵀ M(S q) S and C + g = Sᵀ (C + g)(S q, S q̇), expanded.
+
+    Returns:
+        (q, v, H, bias): tuples of the q and q̇ symbols, the sympy Matrix H and the sympy Matrix C + g.
+    """
+    eqs = derive_absolute(n, params)
     q = sp.symbols(f"q1:{n + 1}")
     v = sp.symbols(f"qd1:{n + 1}")
     select = sp.Matrix(n, n, lambda i, j: 1 if j <= i else 0)
-    to_joint = {th[a]: sum(q[: a + 1]) for a in range(n)} | {w[a]: sum(v[: a + 1]) for a in range(n)}
-    h_joint = (select.T * mass.xreplace(to_joint) * select).applyfunc(sp.expand)
-    bias = select.T * (cor + grav_vec).xreplace(to_joint)
+    to_joint = {eqs.theta[a]: sum(q[: a + 1]) for a in range(n)}
+    to_joint |= {eqs.omega[a]: sum(v[: a + 1]) for a in range(n)}
+    h_joint = (select.T * eqs.mass.xreplace(to_joint) * select).applyfunc(sp.expand)
+    bias = select.T * (eqs.coriolis + eqs.gravity).xreplace(to_joint)
     return q, v, h_joint, bias
 
 
 class SymbolicChain:
-    """Lambdified closed-form dynamics of the n-link chain (see the module docstring).
+    """Lambdified closed-form dynamics of the n-link chain, in joint coordinates (``sympy.lambdify``).
 
     Attributes:
         n: number of links.
@@ -102,9 +150,10 @@ class SymbolicChain:
 
     def __init__(self, n: int, params: ChainParameters = DEFAULT_CHAIN) -> None:
         self.n = int(n)
+        eqs = derive_absolute(self.n, params)
         start = time.perf_counter()
         q, v, h, bias = derive_chain_equations(self.n, params)
-        self.derivation_time = time.perf_counter() - start
+        self.derivation_time = eqs.seconds + time.perf_counter() - start
         start = time.perf_counter()
         a = sp.symbols(f"qdd1:{n + 1}")
         h_list = h.tolist()
@@ -134,3 +183,137 @@ def symbolic_chain(n: int, params: ChainParameters = DEFAULT_CHAIN) -> SymbolicC
     """The :class:`SymbolicChain` for n links, derived once per process (cached)."""
     return SymbolicChain(n, params)
 
+
+
+_PRINTER = PythonCodePrinter({"fully_qualified_modules": False})
+_NAMESPACE = {"cos": math.cos, "sin": math.sin}
+
+
+def _unpack(name: str, symbols: Sequence[str], source: str) -> list[str]:
+    return [f"    {', '.join(symbols)}, = {source}"]
+
+
+def _cumulative(names: Sequence[str], increments: Sequence[str]) -> list[str]:
+    """Lines ``names[k] = names[k-1] + increments[k]`` (θ = S q)."""
+    lines = [f"    {names[0]} = {increments[0]}"]
+    lines += [f"    {names[k]} = {names[k - 1]} + {increments[k]}" for k in range(1, len(names))]
+    return lines
+
+
+def _assign_cse(exprs: Sequence[sp.Expr]) -> tuple[list[str], list[str]]:
+    """Common-subexpression lines and the printed reduced expressions."""
+    replacements, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols("x"))
+    lines = [f"    {sym} = {_PRINTER.doprint(expr)}" for sym, expr in replacements]
+    return lines, [_PRINTER.doprint(expr) for expr in reduced]
+
+
+def generate_source(eqs: AbsoluteEquations, what: str) -> str:
+    """Python source of one generated function over the absolute-angle equations.
+
+    ``what``: ``"mass"`` -> ``mass(q)`` returns H as nested lists; ``"tau"`` -> ``tau(q, v, a)`` returns τ;
+    ``"mass_bias"`` -> ``mass_bias(q, v)`` returns (H, C + g). The congruence with S (joint coordinates) is
+    done in the generated code by suffix sums, O(n²): τ_j = Σ_{a≥j} Q_a, H_jk = Σ_{a≥j} Σ_{b≥k} M_ab.
+    """
+    n = len(eqs.theta)
+    th = [str(t) for t in eqs.theta]
+    om = [str(w) for w in eqs.omega]
+    args = {"mass": "q", "tau": "q, v, a", "mass_bias": "q, v"}[what]
+    lines = [f"def {what}({args}):"]
+    lines += _unpack("q", [f"q{k + 1}" for k in range(n)], "q")
+    lines += _cumulative(th, [f"q{k + 1}" for k in range(n)])
+    if what in ("tau", "mass_bias"):
+        lines += _unpack("v", [f"v{k + 1}" for k in range(n)], "v")
+        lines += _cumulative(om, [f"v{k + 1}" for k in range(n)])
+    upper = [(a, b) for a in range(n) for b in range(a, n)]
+    if what == "tau":
+        lines += _unpack("a", [f"a{k + 1}" for k in range(n)], "a")
+        alpha = sp.symbols(f"alpha1:{n + 1}")
+        lines += _cumulative([str(x) for x in alpha], [f"a{k + 1}" for k in range(n)])
+        absolute = [
+            sum(eqs.mass[i, j] * alpha[j] for j in range(n)) + eqs.coriolis[i] + eqs.gravity[i] for i in range(n)
+        ]
+        cse_lines, printed = _assign_cse(absolute)
+        lines += cse_lines
+        lines += [f"    Q{i} = {printed[i]}" for i in range(n)]
+        lines += [f"    t{n - 1} = Q{n - 1}"] + [f"    t{j} = t{j + 1} + Q{j}" for j in range(n - 2, -1, -1)]
+        lines.append("    return [" + ", ".join(f"t{j}" for j in range(n)) + "]")
+        return "\n".join(lines) + "\n"
+    exprs = [eqs.mass[a, b] for a, b in upper]
+    if what == "mass_bias":
+        exprs += [eqs.coriolis[i] + eqs.gravity[i] for i in range(n)]
+    cse_lines, printed = _assign_cse(exprs)
+    lines += cse_lines
+    for (a, b), text in zip(upper, printed, strict=False):
+        lines.append(f"    M{a}_{b} = {text}")
+
+    def m_name(a: int, b: int) -> str:
+        return f"M{min(a, b)}_{max(a, b)}"
+
+    # P_ak = Σ_{b≥k} M_ab ; H_jk = Σ_{a≥j} P_ak  (only k ≥ j is kept: H is symmetric)
+    for a in range(n):
+        lines.append(f"    P{a}_{n - 1} = {m_name(a, n - 1)}")
+        lines += [f"    P{a}_{k} = P{a}_{k + 1} + {m_name(a, k)}" for k in range(n - 2, -1, -1)]
+    for k in range(n):
+        lines.append(f"    H{n - 1}_{k} = P{n - 1}_{k}")
+        lines += [f"    H{j}_{k} = H{j + 1}_{k} + P{j}_{k}" for j in range(n - 2, -1, -1)]
+    rows = ["[" + ", ".join(f"H{min(j, k)}_{max(j, k)}" for k in range(n)) + "]" for j in range(n)]
+    matrix = "[" + ", ".join(rows) + "]"
+    if what == "mass":
+        lines.append(f"    return {matrix}")
+        return "\n".join(lines) + "\n"
+    lines += [f"    G{i} = {printed[len(upper) + i]}" for i in range(n)]
+    lines += [f"    b{n - 1} = G{n - 1}"] + [f"    b{j} = b{j + 1} + G{j}" for j in range(n - 2, -1, -1)]
+    lines.append(f"    return {matrix}, [" + ", ".join(f"b{j}" for j in range(n)) + "]")
+    return "\n".join(lines) + "\n"
+
+
+def _compile(source: str, name: str):
+    namespace = dict(_NAMESPACE)
+    exec(compile(source, f"<generated {name}>", "exec"), namespace)  # noqa: S102 - our own generated code
+    return namespace[name]
+
+
+class GeneratedChain:
+    """Closed-form dynamics as generated Python code (the SD/FAST way), over absolute angles.
+
+    The equations of :func:`derive_absolute` are reduced by common-subexpression elimination and printed
+    as straight-line Python (``math.cos``/``math.sin``); the change to joint coordinates is done in the
+    generated code by suffix sums, so the code is O(n²) long instead of the O(n⁴) of the expanded
+    joint-coordinate expressions that :class:`SymbolicChain` lambdifies.
+
+    Attributes:
+        n: number of links.
+        derivation_time: s spent deriving the symbolic equations (shared with :class:`SymbolicChain`).
+        lambdify_time: s spent generating and compiling the code.
+        sources: the generated source of each function, by name.
+    """
+
+    def __init__(self, n: int, params: ChainParameters = DEFAULT_CHAIN) -> None:
+        self.n = int(n)
+        eqs = derive_absolute(self.n, params)
+        self.derivation_time = eqs.seconds
+        start = time.perf_counter()
+        self.sources = {what: generate_source(eqs, what) for what in ("mass", "tau", "mass_bias")}
+        self._mass = _compile(self.sources["mass"], "mass")
+        self._tau = _compile(self.sources["tau"], "tau")
+        self._mass_bias = _compile(self.sources["mass_bias"], "mass_bias")
+        self.lambdify_time = time.perf_counter() - start
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """H(q), (n, n), kg m²."""
+        return np.array(self._mass(q))
+
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """τ = H q̈ + C + g, (n,), N m."""
+        return np.array(self._tau(q, v, a))
+
+    def forward_dynamics(self, q, v, tau) -> np.ndarray:
+        """q̈ = H⁻¹ (τ − C − g), (n,), rad/s²: H and C + g from one generated function, then a solve."""
+        h, bias = self._mass_bias(q, v)
+        return np.linalg.solve(np.array(h), np.asarray(tau, dtype=float) - np.array(bias))
+
+
+@lru_cache(maxsize=None)
+def generated_chain(n: int, params: ChainParameters = DEFAULT_CHAIN) -> GeneratedChain:
+    """The :class:`GeneratedChain` for n links, generated once per process (cached)."""
+    return GeneratedChain(n, params)
