@@ -119,17 +119,17 @@ class JumpTarget:
     step: float = 5e-4
 
     def __post_init__(self) -> None:
-        if self.push_off_duration is None and isinstance(self.height, (int, float)) and self.height > 0:
-            object.__setattr__(self, "push_off_duration", self.default_duration(self.height, self.rise))
         for name in ("height", "push_off_duration", "crouch_height", "rise", "torque_limit", "step"):
             value = getattr(self, name)
+            if name == "push_off_duration" and value is None:
+                continue
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise InvalidArgumentError(name, "expected a finite positive number", value)
         for name in ("crouch_foot_angle", "crouch_trunk_angle", "takeoff_trunk_angle"):
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InvalidArgumentError(name, "expected a finite number (rad)", value)
-        if self.step > self.push_off_duration / 20:
+        if self.step > self.duration / 20:
             raise InvalidArgumentError("step", "must be at most 1/20 of the push-off duration", self.step)
 
     @staticmethod
@@ -140,6 +140,13 @@ class JumpTarget:
         v = math.sqrt(2.0 * 9.81 * height)
         a, b, c = 0.05 * 9.81, 0.4 * v, -rise / margin
         return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+    @property
+    def duration(self) -> float:
+        """The push-off duration used, s: ``push_off_duration`` or, when None, :meth:`default_duration`."""
+        if self.push_off_duration is not None:
+            return float(self.push_off_duration)
+        return self.default_duration(self.height, self.rise)
 
     @property
     def takeoff_velocity(self) -> float:
@@ -198,8 +205,8 @@ class PushOffPlan:
 
         Outside [0, T] the end values are returned.
         """
-        h = self.target.step
         n = len(self.t) - 1
+        h = self.duration / n
         if t <= 0.0:
             return self.q[0].copy(), self.v[0].copy(), self.a[0].copy()
         if t >= self.t[-1]:
@@ -288,7 +295,7 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
 
 def _integrate(robot: Jumpbot, target: JumpTarget) -> PushOffPlan:
     g = 9.81
-    T = target.push_off_duration
+    T = target.duration
     z0 = target.crouch_height
     v_to = target.takeoff_velocity
     height = Quintic.fit(T, (z0, 0.0, 0.0), (z0 + target.rise, v_to, -g))

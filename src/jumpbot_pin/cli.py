@@ -1,0 +1,257 @@
+"""Command line: ``jumpbot jump`` simulates a vertical jump and writes its outputs; ``jumpbot model`` prints
+the model summary; ``jumpbot plan`` checks a jump's feasibility without simulating.
+
+Testable in-process: ``main(["jump", "--height", "0.1", "--out", "out"])`` returns the exit code (0 ok,
+1 the request cannot be done — e.g. an infeasible jump, 2 bad arguments). Errors are one line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InfeasibleJumpError, JumpbotError
+
+__all__ = ["get_argument_parser", "main"]
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text}")
+    return value
+
+
+def _rate(text: str) -> float | None:
+    if text.lower() in ("none", "continuous", "0"):
+        return None
+    return _positive(text)
+
+
+def get_argument_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``jumpbot`` command."""
+    parser = argparse.ArgumentParser(
+        prog="jumpbot",
+        description="Simulate, control and show the human-inspired planar jumping robot (Pinocchio).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    jump = sub.add_parser("jump", help="simulate a vertical jump and write its outputs")
+    jump.add_argument("--height", type=_positive, default=0.10, help="target jump height in m (apex COG "
+                      "height above the lift-off COG height; default 0.10)")
+    jump.add_argument("--duration", type=_positive, default=None,
+                      help="push-off duration in s (default: derived from the height and --rise)")
+    jump.add_argument("--rise", type=_positive, default=0.12, help="COG rise during the push-off, m")
+    jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
+    jump.add_argument("--control-rate", type=_rate, default=1000.0,
+                      help="controller rate in Hz, or 'none' for a continuous controller (default 1000)")
+    jump.add_argument("--friction", type=_positive, default=0.8, help="friction coefficient at the tip")
+    jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
+    jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
+    jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
+    jump.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    jump.add_argument("--progress", choices=("auto", "on", "off"), default="auto",
+                      help="progress bar on stderr (auto: when stderr is a terminal)")
+    jump.add_argument("--quiet", action="store_true", help="print only the output folder")
+
+    plan = sub.add_parser("plan", help="check a jump's feasibility (torques) without simulating")
+    plan.add_argument("--height", type=_positive, default=0.10)
+    plan.add_argument("--duration", type=_positive, default=None)
+    plan.add_argument("--rise", type=_positive, default=0.12)
+
+    sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG)")
+    return parser
+
+
+
+
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = get_argument_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed a one-line usage error
+        return int(exc.code) if isinstance(exc.code, int) else 2
+    try:
+        if args.command == "model":
+            return _model()
+        if args.command == "plan":
+            return _plan(args)
+        return _jump(args)
+    except InfeasibleJumpError as exc:
+        print(f"jumpbot: infeasible jump: {exc}", file=sys.stderr)
+        return 1
+    except JumpbotError as exc:
+        print(f"jumpbot: {exc}", file=sys.stderr)
+        return 1
+    except OSError as exc:
+        print(f"jumpbot: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return 1
+
+
+def _target(args):
+    from .trajectory import JumpTarget
+
+    return JumpTarget(height=args.height, push_off_duration=args.duration, rise=args.rise)
+
+
+def _model() -> int:
+    from .robot import load
+    from .summary import model_summary
+
+    print(model_summary(load()))
+    return 0
+
+
+def _plan(args) -> int:
+    from .robot import load
+    from .trajectory import plan_push_off
+
+    robot = load()
+    target = _target(args)
+    plan = plan_push_off(robot, target)
+    peak = ", ".join(f"{n} {v:.1f}" for n, v in zip(("ankle", "knee", "hip"), plan.peak_torque, strict=True))
+    print(
+        f"feasible: {target.height:.3f} m jump, push-off {plan.duration:.3f} s, take-off "
+        f"{plan.takeoff_velocity:.2f} m/s, peak torques (N m) {peak} (limit {target.torque_limit:.0f})"
+    )
+    return 0
+
+
+def _check_writable(folder: Path) -> None:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OSError(exc.errno, f"cannot create the output folder ({exc.strerror})", str(folder)) from None
+    if not os.access(folder, os.W_OK):
+        raise OSError(13, "the output folder is not writable", str(folder))
+
+
+def _progress_bar(mode: str, t_final: float):
+    if mode == "off" or (mode == "auto" and not sys.stderr.isatty()):
+        return None, None
+    from tqdm import tqdm
+
+    bar = tqdm(total=round(t_final, 3), unit="sim s", file=sys.stderr, leave=False,
+               bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
+
+    def update(t_sim: float, _t_final: float) -> None:
+        bar.n = round(min(t_sim, t_final), 3)
+        bar.refresh()
+
+    return bar, update
+
+
+def _jump(args) -> int:
+    from .jump import run_jump
+    from .robot import load
+
+    out: Path = args.out
+    _check_writable(out)
+    if args.html is not None:
+        _check_writable(args.html.parent if str(args.html.parent) else Path("."))
+    robot = load()
+    target = _target(args)
+    bar, update = _progress_bar(args.progress, args.t_final)
+    start = time.perf_counter()
+    try:
+        outcome = run_jump(
+            robot,
+            target,
+            t_final=args.t_final,
+            control_rate=args.control_rate,
+            friction_coefficient=args.friction,
+            progress=update,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    result, summary = outcome.result, outcome.summary
+    result.save(out / "trajectory.npz")
+    _write_csv(result, out / "trajectory.csv")
+    written = ["summary.json", "trajectory.npz", "trajectory.csv"]
+    if not args.no_plots:
+        from .plots import save_jump_figures
+
+        save_jump_figures(robot, result, out, plan=outcome.plan)
+        written += ["configurations.png", "com.png", "signals.png"]
+    if args.html is not None:
+        from .viewer import record_html
+
+        record_html(robot, result, args.html)
+    summary["total_wall_time_s"] = time.perf_counter() - start
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    if args.quiet:
+        print(out)
+    else:
+        print(_human_summary(summary, out, written, args.html))
+    if args.view:
+        from .viewer import JumpViewer
+
+        with JumpViewer(robot) as viewer:
+            print(f"live viewer: {viewer.url}  (playing the jump; Ctrl-C to stop)", flush=True)
+            try:
+                viewer.play(result, speed=1.0)
+                input("press Enter to close the viewer ") if sys.stdin.isatty() else None
+            except KeyboardInterrupt:
+                pass
+    return 0
+
+
+def _write_csv(result, path: Path) -> None:
+    header = (
+        ["t_s", "phase"]
+        + [f"q{i}" for i in range(1, 7)]
+        + [f"v{i}" for i in range(1, 7)]
+        + ["tau_ankle_Nm", "tau_knee_Nm", "tau_hip_Nm", "grf_x_N", "grf_z_N", "com_x_m", "com_z_m",
+           "com_vx_mps", "com_vz_mps", "zmp_x_m"]
+    )
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        numbers = np.column_stack(
+            [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
+        )
+        for tk, phase, row in zip(result.t, result.phase, numbers, strict=True):
+            writer.writerow([repr(float(tk)), str(phase)] + [repr(float(x)) for x in row])
+
+
+def _fmt(value, unit: str, digits: int = 3) -> str:
+    return "—" if value is None else f"{value:.{digits}f} {unit}"
+
+
+def _human_summary(s: dict, out: Path, written: list[str], html: Path | None) -> str:
+    peak = ", ".join(f"{k} {v:.1f}" for k, v in s["peak_torque_Nm"].items())
+    lines = [
+        f"vertical jump, target {s['target_height_m']:.3f} m, push-off {s['push_off_duration_s']:.3f} s",
+        f"  jump height      {_fmt(s['jump_height_m'], 'm', 4)}  (apex COG − lift-off COG)",
+        f"  lift-off         {_fmt(s['liftoff_time_s'], 's')}   take-off velocity "
+        f"{_fmt(s['takeoff_velocity_mps'], 'm/s')}",
+        f"  touchdown        {_fmt(s['touchdown_time_s'], 's')}   flight time {_fmt(s['flight_time_s'], 's')}",
+        f"  peak torque      {peak} N m (limit {s['torque_limit_Nm']:.0f}; clipped samples "
+        f"{s['torque_limit_hits']})",
+        f"  push-off error   rms {_fmt(s['push_off_tracking_error_rad']['rms'], 'rad', 5)}, "
+        f"max {_fmt(s['push_off_tracking_error_rad']['max'], 'rad', 5)}",
+        f"  ground reaction  max {s['max_grf_N']:.1f} N, friction ratio max {s['max_friction_ratio']:.3f} "
+        f"(mu {s['friction_coefficient']})",
+        f"  COG drift in x   {1000 * s['com_drift_x_m']:.1f} mm",
+        f"  landed {'yes' if s['landed'] else 'no'}, fell {'yes' if s['fell'] else 'no'}; "
+        f"simulated {s['end_time_s']:.2f} s in {s['wall_time_s']:.2f} s wall",
+        f"outputs in {out}/: " + ", ".join(written),
+    ]
+    if html is not None:
+        lines.append(f"3D animation: {html} (open it in a browser)")
+    return "\n".join(lines)

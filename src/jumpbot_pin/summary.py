@@ -1,0 +1,75 @@
+"""Human-readable summary of the loaded model: Tab. 1 read back from Pinocchio, total mass, COG."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .description import JUMPBOT_LINKS
+from .robot import Jumpbot
+
+__all__ = ["FLAT_FOOT_ANGLE", "standing_pose", "link_table", "model_summary"]
+
+#: q3 (rad) at which the foot lies flat, tip and heel on the floor.
+FLAT_FOOT_ANGLE = 0.8726646259971648  # 50°
+
+
+def standing_pose(robot: Jumpbot) -> np.ndarray:
+    """Ground pose (4,) standing upright on a flat foot: shank and thigh vertical, trunk upright.
+
+    q3 is the angle at which the heel touches the floor; q4 = −q3 puts the shank vertical.
+    """
+    q3 = _flat_foot_angle(robot)
+    return np.array([q3, -q3, 0.0, 0.0])
+
+
+def _flat_foot_angle(robot: Jumpbot) -> float:
+    """q3 at which the heel is on the floor (the heel lies below the tip-to-ankle line)."""
+    fid = robot.ground.frame_id("heel")
+    placement = robot.ground.model.frames[fid].placement.translation
+    along, perp = placement[0], placement[2]
+    # Heel at (along, perp) in the foot frame; rotating the foot by q3 puts it at height
+    # along cos q3 − perp sin q3 (foot frame x up at q3 = 0, z backwards): zero when tan q3 = along / perp.
+    return float(np.arctan2(along, perp))
+
+
+def link_table(robot: Jumpbot) -> list[dict]:
+    """Tab. 1 as loaded: per link mass (kg), length (m), COG (along, perpendicular) (m), inertia (kg m²)."""
+    model = robot.air.model
+    rows = []
+    for link in JUMPBOT_LINKS:
+        fid = model.getFrameId(link)
+        inertia = model.inertias[model.frames[fid].parentJoint]
+        rows.append(
+            {
+                "link": link,
+                "mass_kg": float(inertia.mass),
+                "length_m": robot.link_lengths[link],
+                "cog_along_m": float(inertia.lever[0]),
+                "cog_perpendicular_m": float(inertia.lever[2]),
+                "inertia_kgm2": float(inertia.inertia[1, 1]),
+            }
+        )
+    return rows
+
+
+def model_summary(robot: Jumpbot) -> str:
+    """Text summary: Tab. 1 as loaded, total mass, the two models, COG at the standing pose."""
+    lines = ["jumping robot, loaded from " + robot.description.source, "",
+             "link    mass/kg  length/mm  COG along/mm  COG perp/mm  inertia/kg mm^2"]
+    for row in link_table(robot):
+        lines.append(
+            f"{row['link']:<7} {row['mass_kg']:7.3f}  {1000 * row['length_m']:9.1f}  "
+            f"{1000 * row['cog_along_m']:12.1f}  {1000 * row['cog_perpendicular_m']:11.1f}  "
+            f"{1e6 * row['inertia_kgm2']:15.0f}"
+        )
+    q = standing_pose(robot)
+    com = robot.ground.com(q)
+    lines += [
+        "",
+        f"total mass {robot.mass:.3f} kg; motor torque limits {robot.torque_limit.tolist()} N m",
+        f"air model {robot.air.nq} DOF {robot.air.joint_names}; ground model {robot.ground.nq} DOF "
+        f"{robot.ground.joint_names}",
+        f"standing on a flat foot (q3..q6 = {np.round(q, 4).tolist()} rad): COG x = {com[0]:.4f} m, "
+        f"z = {com[1]:.4f} m (foot tip at the origin)",
+    ]
+    return "\n".join(lines)

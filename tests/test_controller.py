@@ -1,0 +1,43 @@
+"""The computed-torque law of Eqs. 9-10 on the partitioned model, checked against an independent transcription."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jumpbot_pin import partition
+from jumpbot_pin.controller import PartitionedComputedTorque, TrackingGains, computed_torque
+
+
+def _eq9_by_hand(H, C, g, p, q2, v2, q2d, v2d, a2d, kp, kd):
+    H11, H12, H21, H22 = H[:p, :p], H[:p, p:], H[p:, :p], H[p:, p:]
+    inv = np.linalg.inv(H11)
+    H_new = H22 - H21 @ inv @ H12
+    C_new = C[p:] - H21 @ inv @ C[:p]
+    g_new = g[p:] - H21 @ inv @ g[:p]
+    a2c = a2d + kp * (q2d - q2) + kd * (v2d - v2)
+    return H_new @ a2c + C_new + g_new, a2c
+
+
+@pytest.mark.parametrize("which, passive", [("ground", 1), ("air", 3)])
+def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_acceleration(robot, rng, which, passive):
+    model = getattr(robot, which)
+    law = PartitionedComputedTorque(model.model, passive)
+    gains = TrackingGains(kp=900.0, kd=60.0)
+    for _ in range(10):
+        q = np.zeros(model.nq)
+        q[-4:] = np.array([0.4, -1.2, 2.0, -1.6]) + 0.2 * rng.standard_normal(4)
+        v = rng.standard_normal(model.nv)
+        q2d, v2d, a2d = q[-3:] + 0.05 * rng.standard_normal(3), rng.standard_normal(3), rng.standard_normal(3)
+        H, C, g = model.mass_matrix(q), model.coriolis(q, v), model.gravity(q)
+        expected, a2c = _eq9_by_hand(H, C, g, passive, q[-3:], v[-3:], q2d, v2d, a2d, gains.kp, gains.kd)
+        tau = law.tracking_torque(q, v, q2d, v2d, a2d, gains)
+        np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            computed_torque(H, C, g, passive, q[-3:], v[-3:], q2d, v2d, a2d, gains.kp, gains.kd), expected, atol=1e-10
+        )
+        # Applying the torque, the actuated joints accelerate exactly as commanded (Eq. 9 inverts Eq. 8).
+        acc = model.forward_dynamics(q, v, tau)
+        np.testing.assert_allclose(acc[passive:], a2c, rtol=1e-8, atol=1e-8)
+        H_new, C_new, g_new = partition(H, C, g, passive)
+        np.testing.assert_allclose(H_new @ acc[passive:] + C_new + g_new, tau, atol=1e-9)
