@@ -23,8 +23,12 @@ BENCHMARKS = ("fig3", "growth", "api_calls", "simulation_speed", "control_loop")
 
 def get_argument_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true", help="a smoke run of a few seconds (few repeats, n ≤ 3)")
-    parser.add_argument("--only", nargs="+", metavar="NAME", choices=BENCHMARKS, help="run only these benchmarks")
+    parser.add_argument(
+        "--quick", action="store_true", help="a smoke run of a few seconds (few repeats, n ≤ 3)"
+    )
+    parser.add_argument(
+        "--only", nargs="+", metavar="NAME", choices=BENCHMARKS, help="run only these benchmarks"
+    )
     parser.add_argument(
         "--out",
         type=Path,

@@ -214,7 +214,9 @@ def _mujoco_tool(n: int, params: ChainParameters) -> Tool:
         mujoco.mj_forward(model, data)
         return data.qacc.copy()
 
-    return Tool("mujoco", mass_matrix, inverse_dynamics, forward_dynamics, "mj_crb+mj_fullM / mj_inverse / mj_forward")
+    return Tool(
+        "mujoco", mass_matrix, inverse_dynamics, forward_dynamics, "mj_crb+mj_fullM / mj_inverse / mj_forward"
+    )
 
 
 _BUILDERS = {

@@ -1,11 +1,11 @@
 """How the cost of the dynamic model grows with the number of degrees of freedom (part C).
 
-Two views, both as log-log slopes s of time ∝ nᵖ (p = s; 1 is linear, 2 quadratic, 3 cubic):
+Two views, both as log-log slopes p of time ∝ nᵖ (1 is linear, 2 quadratic, 3 cubic):
 
 1. Every tool of :mod:`benchmarks.fig3` on the planar chains n = 2..10 (the same run's figures when Fig. 3
    was measured just before in this process, else measured afresh).
-2. Bare Pinocchio ``crba`` / ``rnea`` / ``aba`` on (a) the planar chain up to 64 links and (b) legged robots of
-   example-robot-data, floating base (free-flyer root joint): bolt, solo8, solo12, talos_legs (Talos
+2. Bare Pinocchio ``crba`` / ``rnea`` / ``aba`` on (a) the planar chain up to 64 links and (b) legged robots
+   of example-robot-data, floating base (free-flyer root joint): bolt, solo8, solo12, talos_legs (Talos
    with everything but the legs locked), talos_reduced, talos_full_v2, against nv.
 
 Before timing, each robot passes a consistency check between algorithms: aba(q, v, τ) equals
@@ -168,12 +168,21 @@ def markdown_tables(chain_slopes, records, family_slopes) -> str:
     """Slopes of the Fig. 3 tools, Pinocchio's times on the robots and long chains, and their slopes."""
     head = "| | " + " | ".join(f"{f} ({PIN_FUNCTIONS[f]})" for f in FUNCTIONS) + " |"
     rule = "|---|" + "---:|" * len(FUNCTIONS)
-    lines = ["Log-log slope of cost vs DOF, planar chains of Fig. 3:", "", head.replace(" (crba)", "")
-             .replace(" (rnea)", "").replace(" (aba)", ""), rule]
+    lines = [
+        "Log-log slope of cost vs DOF, planar chains of Fig. 3:",
+        "",
+        head.replace(" (crba)", "").replace(" (rnea)", "").replace(" (aba)", ""),
+        rule,
+    ]
     for tool, slopes in chain_slopes.items():
         lines.append(f"| {tool} | " + " | ".join(f"{slopes[f]:.2f}" for f in FUNCTIONS) + " |")
-    lines += ["", "Bare Pinocchio, µs per call (median) vs nv:", "", "| model | nv | " +
-              " | ".join(PIN_FUNCTIONS[f] for f in FUNCTIONS) + " |", "|---|---:|" + "---:|" * len(FUNCTIONS)]
+    lines += [
+        "",
+        "Bare Pinocchio, µs per call (median) vs nv:",
+        "",
+        "| model | nv | " + " | ".join(PIN_FUNCTIONS[f] for f in FUNCTIONS) + " |",
+        "|---|---:|" + "---:|" * len(FUNCTIONS),
+    ]
     by = {(r.model, r.function): r for r in records}
     models = sorted({(r.family, r.nv, r.model) for r in records})
     for _family, nv, model in models:
@@ -195,7 +204,9 @@ def plot(records: Sequence[GrowthRecord], path: Path, title_suffix: str = "") ->
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
     for ax, function in zip(axes, FUNCTIONS, strict=True):
         for family, style in (("planar chain", "o-"), ("robots", "s")):
-            rows = sorted((r.nv, r.seconds, r.model) for r in records if r.family == family and r.function == function)
+            rows = sorted(
+                (r.nv, r.seconds, r.model) for r in records if r.family == family and r.function == function
+            )
             if not rows:
                 continue
             ax.loglog([r[0] for r in rows], [r[1] * 1e6 for r in rows], style, label=family)
@@ -247,8 +258,10 @@ def main(quick: bool = False, out_dir: Path | str | None = None) -> dict:
     records = measure_pinocchio(models, runs, target)
     family_slopes = _family_slopes(records)
 
-    print(f"Growth with DOF: {len(models)} models, {runs} interleaved runs; aba/crba/rnea consistent "
-          f"(largest relative deviation {worst:.1e})")
+    print(
+        f"Growth with DOF: {len(models)} models, {runs} interleaved runs; aba/crba/rnea consistent "
+        f"(largest relative deviation {worst:.1e})"
+    )
     for note in skipped:
         print(f"  skipped: {note}")
     print()

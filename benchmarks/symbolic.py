@@ -10,13 +10,20 @@ evaluate generated code. The derivation is Lagrange's, in the absolute link angl
     C_a(θ, θ̇) = Σ_bc Γ_abc θ̇_b θ̇_c,  Γ_abc = ½ (∂M_ab/∂θ_c + ∂M_ac/∂θ_b − ∂M_bc/∂θ_a)  (Christoffel);
     g_a(θ) = ∂V/∂θ_a,  V = Σ_i m_i g z_i.
 
-In joint coordinates (θ̇ = S q̇, θ̈ = S q̈, τ = Sᵀ Q): H(q) = Sᵀ M S, C + g = Sᵀ (C + g)(θ = S q). The joint
-expressions are lambdified with common-subexpression elimination to the ``math`` module (scalar code, the
-fastest sympy backend for small arrays). Forward dynamics: one generated call gives H and C + g, then a
-linear solve.
+In joint coordinates (θ̇ = S q̇, θ̈ = S q̈, τ = Sᵀ Q): H(q) = Sᵀ M S, C + g = Sᵀ (C + g)(θ = S q). Two ways
+of turning this into numbers:
 
-Derivations are cached per (n, parameters) within a process; :attr:`SymbolicChain.derivation_time` and
-:attr:`SymbolicChain.lambdify_time` report what building each one cost (s).
+- :class:`SymbolicChain`: the expanded joint-coordinate expressions, ``sympy.lambdify``-ed with
+  common-subexpression elimination to the ``math`` module (scalar code, the fastest sympy backend for small
+  arrays). The expanded H has O(n⁴) terms, so this grows fast with n.
+- :class:`GeneratedChain`: the compact absolute-angle expressions printed as straight-line Python after
+  common-subexpression elimination, with the congruence by S done in the generated code by suffix sums —
+  O(n²) code, the spirit of SD/FAST's generated C.
+
+Forward dynamics: one generated call gives H and C + g, then a linear solve.
+
+Derivations are cached per (n, parameters) within a process; the ``derivation_time`` and
+``lambdify_time`` attributes report what building each one cost (s).
 """
 
 from __future__ import annotations
@@ -25,7 +32,7 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 import sympy as sp
@@ -65,7 +72,7 @@ class AbsoluteEquations:
     seconds: float
 
 
-@lru_cache(maxsize=None)
+@cache
 def derive_absolute(n: int, params: ChainParameters = DEFAULT_CHAIN) -> AbsoluteEquations:
     """Derive :class:`AbsoluteEquations` for n links (cached per process; ``seconds`` is the first cost)."""
     start = time.perf_counter()
@@ -115,7 +122,9 @@ def derive_absolute(n: int, params: ChainParameters = DEFAULT_CHAIN) -> Absolute
                     total += gamma * w[b] * w[k]
         cor[a] = sp.expand(total)
     # gravity: V = Σ_i m g z_i, z_i = Σ_{a<i} l sin θ_a + c sin θ_i
-    potential = sum(m * grav * (sum(l * sp.sin(th[a]) for a in range(i)) + c * sp.sin(th[i])) for i in range(n))
+    potential = sum(
+        m * grav * (sum(l * sp.sin(th[a]) for a in range(i)) + c * sp.sin(th[i])) for i in range(n)
+    )
     grav_vec = sp.Matrix([sp.diff(potential, th[a]) for a in range(n)])
     return AbsoluteEquations(th, w, mass, cor, grav_vec, time.perf_counter() - start)
 
@@ -178,11 +187,10 @@ class SymbolicChain:
         return np.linalg.solve(np.array(h), np.asarray(tau, dtype=float) - np.array(bias))
 
 
-@lru_cache(maxsize=None)
+@cache
 def symbolic_chain(n: int, params: ChainParameters = DEFAULT_CHAIN) -> SymbolicChain:
     """The :class:`SymbolicChain` for n links, derived once per process (cached)."""
     return SymbolicChain(n, params)
-
 
 
 _PRINTER = PythonCodePrinter({"fully_qualified_modules": False})
@@ -230,7 +238,8 @@ def generate_source(eqs: AbsoluteEquations, what: str) -> str:
         alpha = sp.symbols(f"alpha1:{n + 1}")
         lines += _cumulative([str(x) for x in alpha], [f"a{k + 1}" for k in range(n)])
         absolute = [
-            sum(eqs.mass[i, j] * alpha[j] for j in range(n)) + eqs.coriolis[i] + eqs.gravity[i] for i in range(n)
+            sum(eqs.mass[i, j] * alpha[j] for j in range(n)) + eqs.coriolis[i] + eqs.gravity[i]
+            for i in range(n)
         ]
         cse_lines, printed = _assign_cse(absolute)
         lines += cse_lines
@@ -313,7 +322,7 @@ class GeneratedChain:
         return np.linalg.solve(np.array(h), np.asarray(tau, dtype=float) - np.array(bias))
 
 
-@lru_cache(maxsize=None)
+@cache
 def generated_chain(n: int, params: ChainParameters = DEFAULT_CHAIN) -> GeneratedChain:
     """The :class:`GeneratedChain` for n links, generated once per process (cached)."""
     return GeneratedChain(n, params)

@@ -83,7 +83,9 @@ def test_two_link_coriolis_closed_form(rng):
 def test_agreement_check_catches_a_wrong_model(rng):
     """A textbook chain with its COG 1 cm off must be rejected by the check the benchmark runs first."""
     n = 3
-    wrong = fig3.Tool("wrong", *(getattr(TextbookChain(n, ChainParameters(com=0.16)), f) for f in fig3.FUNCTIONS))
+    wrong = fig3.Tool(
+        "wrong", *(getattr(TextbookChain(n, ChainParameters(com=0.16)), f) for f in fig3.FUNCTIONS)
+    )
     with pytest.raises(fig3.AgreementError) as info:
         fig3.check_agreement([wrong], n, rng, states=1)
     assert info.value.tool == "wrong"
