@@ -107,6 +107,14 @@ class PlanarModel:
         self.passive_indices = np.array(
             [i for i in range(self.nv) if i not in set(self.actuated_indices.tolist())], dtype=np.intp
         )
+        lo = int(self.actuated_indices.min()) if len(actuated) else 0
+        contiguous = np.array_equal(self.actuated_indices, np.arange(lo, lo + len(actuated)))
+        #: where B τ writes τ: a slice when the actuated coordinates are contiguous (cheaper), else indices
+        self._act_index = slice(lo, lo + len(actuated)) if contiguous else self.actuated_indices
+        self._n_act = len(actuated)
+        self._frame_ids: dict[str, int] = {}
+        for index, frame in enumerate(model.frames):
+            self._frame_ids.setdefault(frame.name, index)
         self.selection = np.zeros((self.nv, len(actuated)))
         self.selection[self.actuated_indices, np.arange(len(actuated))] = 1.0
         self.plane = (a, b)
@@ -122,7 +130,6 @@ class PlanarModel:
             effort=np.array(model.effortLimit),
         )
         self.total_mass = float(sum(inertia.mass for inertia in model.inertias))
-        self._tau_full = np.zeros(self.nv)
 
     # -- helpers -------------------------------------------------------------------------------------------
     def _plane(self, array: np.ndarray) -> np.ndarray:
@@ -133,9 +140,10 @@ class PlanarModel:
 
     def frame_id(self, frame: str) -> int:
         """Pinocchio index of a named frame; InvalidArgumentError if there is none."""
-        if not self.model.existFrame(frame):
-            raise InvalidArgumentError("frame", f"{self.name} has no frame named '{frame}'", frame)
-        return self.model.getFrameId(frame)
+        try:
+            return self._frame_ids[frame]
+        except (KeyError, TypeError):
+            raise InvalidArgumentError("frame", f"{self.name} has no frame named '{frame}'", frame) from None
 
     def check_q(self, q) -> np.ndarray:
         """``q`` as a float64 (nq,) array; InvalidArgumentError on wrong shape or non-finite entries."""
@@ -147,9 +155,9 @@ class PlanarModel:
 
     def full_torque(self, tau) -> np.ndarray:
         """(nv,) generalized force B τ for the (n_act,) motor torques ``tau`` (N m)."""
-        tau = as_vector(tau, len(self.actuated_indices), "tau")
+        tau = as_vector(tau, self._n_act, "tau")
         full = np.zeros(self.nv)
-        full[self.actuated_indices] = tau
+        full[self._act_index] = tau
         return full
 
     # -- Eq. (1) ------------------------------------------------------------------------------------------
@@ -179,9 +187,9 @@ class PlanarModel:
         """
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
-        tau = as_vector(tau, len(self.actuated_indices), "tau")
+        tau = as_vector(tau, self._n_act, "tau")
         full = np.zeros(self.nv)
-        full[self.actuated_indices] = tau
+        full[self._act_index] = tau
         return pin.aba(self.model, self.data, q, v, full)
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:

@@ -31,6 +31,9 @@ from .description import JUMPBOT_LINKS, RobotDescription, load_description
 from .errors import DescriptionError, InvalidArgumentError
 from .model import PlanarModel
 
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_XZ = [0, 2]
+
 __all__ = [
     "ACTUATED_JOINTS",
     "AIR_JOINTS",
@@ -187,7 +190,8 @@ class Jumpbot:
         self.torque_limit = self.air.limits.effort[self.air.actuated_indices].copy()
         self.mass = self.air.total_mass
         self._tip = self.air.frame_id("foot_tip")
-        self._tau_air = np.zeros(6)
+        self._zero_air = np.zeros(6)
+        self._zero_air.setflags(write=False)
 
     @staticmethod
     def _read_lengths(description: RobotDescription) -> dict[str, float]:
@@ -243,12 +247,14 @@ class Jumpbot:
 
     def _constrained_dynamics(self, q_air, v_air, tau) -> tuple[np.ndarray, np.ndarray]:
         model, data = self.air.model, self.air.data
-        jac = self.air.frame_jacobian("foot_tip", q_air)
-        drift = self.air.frame_drift("foot_tip", q_air, v_air)
+        # γ = J̇ q̇ of the tip (x, z rows), then the tip Jacobian (x, z rows), both world-aligned
+        pin.forwardKinematics(model, data, q_air, v_air, self._zero_air)
+        drift = pin.getFrameClassicalAcceleration(model, data, self._tip, _LWA).linear[_XZ]
+        jac = pin.computeFrameJacobian(model, data, q_air, self._tip, _LWA)[_XZ]
         full = np.zeros(6)
-        full[self.air.actuated_indices] = tau
+        full[self.air._act_index] = tau
         acc = pin.forwardDynamics(model, data, q_air, v_air, full, jac, drift, 0.0)
-        return acc.copy(), np.array(data.lambda_c)
+        return acc, np.array(data.lambda_c)
 
     def ground_dynamics(self, q, v, tau) -> tuple[np.ndarray, np.ndarray]:
         """Ground-model acceleration (4,) and ground reaction (2,) N, the fast way (ABA + RNEA).
@@ -261,7 +267,7 @@ class Jumpbot:
         v = as_vector(v, 4, "v")
         tau = as_vector(tau, 3, "tau")
         full = np.zeros(4)
-        full[1:] = tau
+        full[self.ground._act_index] = tau
         acc = pin.aba(self.ground.model, self.ground.data, q, v, full)
         q_air = np.zeros(6)
         q_air[2:] = q
@@ -284,28 +290,38 @@ class Jumpbot:
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return v_air + self.impact_velocity_change(q_air, v_air)
+        return v_air + self._impact(q_air, v_air)[0]
 
     def impact_velocity_change(self, q_air, v_air) -> np.ndarray:
         """Δq̇ of Eq. (2), (6,)."""
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        H = self.air.mass_matrix(q_air)
-        S = self.air.frame_jacobian("foot_tip", q_air)
-        Hinv_St = np.linalg.solve(H, S.T)
-        dv = -S @ v_air
-        return Hinv_St @ np.linalg.solve(S @ Hinv_St, dv)
+        return self._impact(q_air, v_air)[0]
 
     def impact_impulse(self, q_air, v_air) -> np.ndarray:
         """Impulse of the floor on the foot tip during a plastic impact, (Px, Pz) in N s.
 
-        From Eq. (2): P = (S H⁻¹ Sᵀ)⁻¹ Δv.
+        From Eq. (2): P = (S H⁻¹ Sᵀ)⁻¹ Δv, so that H Δq̇ = Sᵀ P.
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        H = self.air.mass_matrix(q_air)
-        S = self.air.frame_jacobian("foot_tip", q_air)
-        return np.linalg.solve(S @ np.linalg.solve(H, S.T), -S @ v_air)
+        return self._impact(q_air, v_air)[1]
+
+    def _impact(self, q_air: np.ndarray, v_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(Δq̇ (6,), P (2,)) of Eq. (2) for checked inputs.
+
+        S is the (x, z) rows of the foot-tip Jacobian (equal to Eq. 3's constant S for this tree, tested);
+        H⁻¹ comes from ``pin.computeMinverse`` and the 2 x 2 system S H⁻¹ Sᵀ P = Δv is solved in closed form.
+        """
+        model, data = self.air.model, self.air.data
+        Hinv = pin.computeMinverse(model, data, q_air)
+        S = pin.computeFrameJacobian(model, data, q_air, self._tip, _LWA)[_XZ]
+        Hinv_St = Hinv @ S.T
+        (a, b), (c, d) = (S @ Hinv_St).tolist()
+        dvx, dvz = (-(S @ v_air)).tolist()
+        det = a * d - b * c
+        impulse = np.array([(d * dvx - b * dvz) / det, (a * dvz - c * dvx) / det])
+        return Hinv_St @ impulse, impulse
 
     def __repr__(self) -> str:
         return f"Jumpbot(mass={self.mass:.3f} kg, source={self.description.source!r})"
