@@ -845,6 +845,8 @@ def screenshot_html(
             "--disable-component-update",
             "--disable-sync",
             "--disable-extensions",
+            "--disable-crash-reporter",
+            "--disable-breakpad",
             "--hide-scrollbars",
             f"--user-data-dir={tmp / 'profile'}",
             f"--window-size={int(width)},{int(height)}",
