@@ -28,6 +28,8 @@ def environment() -> dict[str, str]:
     info["machine"] = platform.machine()
     info["processor"] = _cpu_name()
     info["cpu_count"] = str(os.cpu_count())
+    if hasattr(os, "getloadavg"):
+        info["load_average_1min"] = f"{os.getloadavg()[0]:.2f}"
     info["executable"] = sys.executable
     return info
 
@@ -35,9 +37,11 @@ def environment() -> dict[str, str]:
 def environment_line() -> str:
     """One line naming the versions and the machine, printed with every result."""
     e = environment()
+    load = e.get("load_average_1min", "?")
     return (
         f"python {e['python']}, pin {e['pinocchio']}, numpy {e['numpy']}, sympy {e['sympy']}, "
-        f"mujoco {e['mujoco']}; {e['processor']} ({e['cpu_count']} CPUs), {e['platform']}"
+        f"mujoco {e['mujoco']}; {e['processor']} ({e['cpu_count']} CPUs, load {load}), "
+        f"{e['platform']}"
     )
 
 

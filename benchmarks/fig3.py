@@ -473,7 +473,7 @@ def main(quick: bool = False, out_dir: Path | str | None = None) -> Fig3Result:
         out_dir = DEFAULT_OUT if not quick else Path("out") / "benchmarks-quick"
     out_dir = Path(out_dir)
     ns = (2, 3) if quick else tuple(range(2, 11))
-    runs, target = (3, 2e-4) if quick else (15, 2e-3)
+    runs, target = (3, 2e-4) if quick else (31, 1e-3)
     print(f"Fig. 3 again: planar chains n = {ns[0]}..{ns[-1]}, {runs} interleaved runs per figure")
     result = measure(ns, runs=runs, target=target)
     for note in result.skipped:

@@ -235,7 +235,7 @@ def main(quick: bool = False, out_dir: Path | str | None = None) -> dict:
     result = _fig3.last_records()
     if result is None or sorted({r.n for r in result.records}) != list(ns_fig3):
         print("growth: measuring the Fig. 3 chains first")
-        result = _fig3.measure(ns_fig3, runs=3 if quick else 15, target=2e-4 if quick else 2e-3)
+        result = _fig3.measure(ns_fig3, runs=3 if quick else 31, target=2e-4 if quick else 1e-3)
     chain_slopes = _fig3_slopes(result)
 
     rng = np.random.default_rng(7)
@@ -254,7 +254,7 @@ def main(quick: bool = False, out_dir: Path | str | None = None) -> dict:
         models.append(("robots", case.name, model))
     for _, name, model in models[: len(chain_ns)]:
         worst = max(worst, check_robot(model, rng, name))
-    runs, target = (3, 2e-4) if quick else (15, 2e-3)
+    runs, target = (3, 2e-4) if quick else (31, 1e-3)
     records = measure_pinocchio(models, runs, target)
     family_slopes = _family_slopes(records)
 
