@@ -78,12 +78,13 @@ class LandingSettings:
 
     depth: float = 0.10
     min_duration: float = 0.15
-    balance_poles: tuple[float, float, float] = (-6.0, -7.0, -8.0)
+    balance_poles: tuple[float, float, float] = (-9.0, -10.0, -11.0)
     kp_height: float = 400.0
     kd_height: float = 40.0
     kp_trunk: float = 400.0
     kd_trunk: float = 40.0
     flight_stop_time: float = 0.12
+    flight_start_from_plan: bool = True
 
 
 def computed_torque(H, C, g, n_passive: int, q2, v2, q2d, v2d, a2d, kp: float, kd: float) -> np.ndarray:
@@ -241,10 +242,13 @@ class JumpController:
             ep.flown = True
             ep.mode = "flight"
             ep.liftoff_time = t
-            flight_time = max(2.0 * v[1] / self.gravity, 0.05) if v[1] > 0 else 0.05
+            pin.centerOfMass(self.air_law.model, self.air_law.data, q, v, False)
+            vz = float(self.air_law.data.vcom[0][2])
+            flight_time = max(2.0 * vz / self.gravity, 0.05)
             duration = min(self.landing.flight_stop_time, 0.4 * flight_time)
             ep.stop_start = t
-            ep.stop = Quintic.fit(duration, (q[3:], v[3:], np.zeros(3)), (q[3:], np.zeros(3), np.zeros(3)))
+            a0 = self.plan.a[-1, 1:] if self.landing.flight_start_from_plan else np.zeros(3)
+            ep.stop = Quintic.fit(duration, (q[3:], v[3:], a0), (q[3:], np.zeros(3), np.zeros(3)))
         qd, vd, ad = ep.stop(t - ep.stop_start)
         return self.air_law.tracking_torque(q, v, qd, vd, ad, self.gains)
 
