@@ -200,6 +200,7 @@ def plot(records: Sequence[GrowthRecord], path: Path, title_suffix: str = "") ->
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
     for ax, function in zip(axes, FUNCTIONS, strict=True):
@@ -215,6 +216,9 @@ def plot(records: Sequence[GrowthRecord], path: Path, title_suffix: str = "") ->
                     ax.annotate(name, (nv, sec * 1e6), fontsize=7, xytext=(3, 3), textcoords="offset points")
         ax.set_title(f"{PIN_FUNCTIONS[function]} ({function.replace('_', ' ')})")
         ax.set_xlabel("nv")
+        ax.set_xticks([2, 4, 8, 16, 32, 64])
+        ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("time per call from Python, µs")
     axes[0].legend()
