@@ -102,8 +102,12 @@ def computed_torque(H, C, g, n_passive: int, q2, v2, q2d, v2d, a2d, kp: float, k
 class PartitionedComputedTorque:
     """Eqs. (8)-(10) on one Pinocchio model, fast: one CRBA and one RNEA call per step.
 
-    C_new + g_new is computed together from Pinocchio's non-linear effects n = C + g:
-    n_new = n2 − H21 H11⁻¹ n1.
+    Instead of forming H_new, C_new and g_new, the same torque is obtained from RNEA: with
+    r = RNEA(q, q̇, (0, q̈2c)) = H[:, 2] q̈2c + C + g, Eq. (6) gives q̈1 = −H11⁻¹ r1 and
+
+        τ2c = r2 + H21 q̈1 = (H22 − H21 H11⁻¹ H12) q̈2c + (C2 + g2) − H21 H11⁻¹ (C1 + g1),
+
+    which is Eq. (9) term by term (tested against a direct transcription).
 
     Args:
         model: the Pinocchio model (ground: 4 DOF; air: 6 DOF).
@@ -114,21 +118,23 @@ class PartitionedComputedTorque:
         self.model = model
         self.data = model.createData()
         self.n_passive = int(n_passive)
+        self._acc = np.zeros(model.nv)
 
     def torque(self, q: np.ndarray, v: np.ndarray, a2c: np.ndarray) -> np.ndarray:
         """τ2c of Eq. (9) for the control acceleration ``a2c`` of the actuated coordinates; (m,)."""
         p = self.n_passive
+        acc = self._acc
+        acc[p:] = a2c
         H = pin.crba(self.model, self.data, q)
-        n = pin.nonLinearEffects(self.model, self.data, q, v)
-        coupling = np.linalg.solve(H[:p, :p], np.column_stack((H[:p, p:], n[:p])))
-        H21 = H[p:, :p]
-        return (H[p:, p:] - H21 @ coupling[:, :-1]) @ a2c + n[p:] - H21 @ coupling[:, -1]
+        r = pin.rnea(self.model, self.data, q, v, acc)
+        if p == 1:
+            return r[1:] - H[1:, 0] * (r[0] / H[0, 0])
+        return r[p:] - H[p:, :p] @ np.linalg.solve(H[:p, :p], r[:p])
 
     def tracking_torque(self, q, v, q2d, v2d, a2d, gains: TrackingGains) -> np.ndarray:
         """τ2c of Eqs. (9)-(10) tracking (q2d, q̇2d, q̈2d) of the actuated coordinates."""
         p = self.n_passive
-        a2c = a2d + gains.kp * (q2d - q[p:]) + gains.kd * (v2d - v[p:])
-        return self.torque(q, v, a2c)
+        return self.torque(q, v, a2d + gains.kp * (q2d - q[p:]) + gains.kd * (v2d - v[p:]))
 
 
 class JointPD:
@@ -192,6 +198,7 @@ class JumpController:
         self.ground_law = PartitionedComputedTorque(robot.ground.model, 1)
         self.air_law = PartitionedComputedTorque(robot.air.model, 3)
         self.task = GroundTaskSolver(robot.ground.model)
+        self._push_off = plan.sampler(slice(1, 4))
         self.gravity = 9.81
         self.reset()
 
@@ -222,8 +229,8 @@ class JumpController:
             return self._landing(t, q, v)
         if t <= self.plan.duration:
             ep.mode = "push_off"
-            qd, vd, ad = self.plan.sample(t)
-            return self.ground_law.tracking_torque(q[2:], v[2:], qd[1:], vd[1:], ad[1:], self.gains)
+            d = self._push_off(t)
+            return self.ground_law.tracking_torque(q[2:], v[2:], d[0:3], d[3:6], d[6:9], self.gains)
         # Push-off over, foot still loaded: bring the joints to rest; the foot unloads and the robot leaves.
         if ep.stop is None:
             ep.mode = "stop_on_ground"

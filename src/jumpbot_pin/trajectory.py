@@ -37,6 +37,7 @@ __all__ = [
     "PushOffPlan",
     "JumpPlanningError",
     "Quintic",
+    "HermiteTable",
     "crouch_pose",
     "plan_push_off",
     "largest_feasible_height",
@@ -81,14 +82,21 @@ class Quintic:
         return cls(T, np.array([c0, c1, c2, c3, c4, c5]))
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(p, ṗ, p̈) at time t, clamped to [0, T] (constant extrapolation of p beyond T is not implied)."""
+        """(p, ṗ, p̈) at time t, with t clamped to [0, T]; one matrix product."""
         T = self.duration
         s = min(max(t / T, 0.0), 1.0)
-        c = self.coefficients
-        p = c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * c[5]))))
-        dp = (c[1] + s * (2 * c[2] + s * (3 * c[3] + s * (4 * c[4] + s * 5 * c[5])))) / T
-        ddp = (2 * c[2] + s * (6 * c[3] + s * (12 * c[4] + s * 20 * c[5]))) / (T * T)
-        return p, dp, ddp
+        s2 = s * s
+        s3 = s2 * s
+        u, w = 1.0 / T, 1.0 / (T * T)
+        basis = np.array(
+            [
+                [1.0, s, s2, s3, s2 * s2, s3 * s2],
+                [0.0, u, 2 * s * u, 3 * s2 * u, 4 * s3 * u, 5 * s2 * s2 * u],
+                [0.0, 0.0, 2 * w, 6 * s * w, 12 * s2 * w, 20 * s3 * w],
+            ]
+        )
+        values = basis @ self.coefficients
+        return values[0], values[1], values[2]
 
 
 @dataclass(frozen=True)
@@ -203,22 +211,64 @@ class PushOffPlan:
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Desired (q, q̇, q̈) (each (4,)) at time t ∈ [0, T], by cubic Hermite interpolation of the table.
 
+        q is interpolated from (q, q̇) at the table's ends of the interval, q̇ from (q̇, q̈), q̈ linearly.
         Outside [0, T] the end values are returned.
         """
-        n = len(self.t) - 1
-        h = self.duration / n
-        if t <= 0.0:
-            return self.q[0].copy(), self.v[0].copy(), self.a[0].copy()
-        if t >= self.t[-1]:
-            return self.q[-1].copy(), self.v[-1].copy(), self.a[-1].copy()
-        k = min(int(t / h), n - 1)
-        s = (t - self.t[k]) / h
-        s2, s3 = s * s, s * s * s
-        h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
-        q = h00 * self.q[k] + h10 * h * self.v[k] + h01 * self.q[k + 1] + h11 * h * self.v[k + 1]
-        v = h00 * self.v[k] + h10 * h * self.a[k] + h01 * self.v[k + 1] + h11 * h * self.a[k + 1]
-        a = (1 - s) * self.a[k] + s * self.a[k + 1]
-        return q, v, a
+        out = self.sampler()(t)
+        return out[0:4].copy(), out[4:8].copy(), out[8:12].copy()
+
+    def sampler(self, columns=slice(None)) -> HermiteTable:
+        """A fast evaluator t ↦ (q, q̇, q̈)[columns] stacked in one array (see :class:`HermiteTable`)."""
+        return HermiteTable(self.t, self.q[:, columns], self.v[:, columns], self.a[:, columns])
+
+
+class HermiteTable:
+    """Piecewise-cubic evaluation of a tabulated motion, one small matrix product per call.
+
+    For the interval [t_k, t_k+1] with s = (t − t_k)/h, the stacked output (q, q̇, q̈) (3 m values) is
+    ``coefficients[k] @ (1, s, s², s³)``; q is the cubic Hermite interpolant of (q, q̇), q̇ that of
+    (q̇, q̈), and q̈ the linear interpolant. Outside the table the end values are returned.
+
+    Args:
+        t: (N,) equally spaced times, s. q, v, a: (N, m) positions, rates and accelerations.
+    """
+
+    def __init__(self, t: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> None:
+        n = len(t) - 1
+        h = (t[-1] - t[0]) / n
+        self.start, self.step, self.intervals = float(t[0]), float(h), n
+        m = q.shape[1]
+
+        def cubic(p0, d0, p1, d1):
+            # Hermite p(s) = p0 h00 + h d0 h10 + p1 h01 + h d1 h11 in monomials of s.
+            return np.stack(
+                [p0, h * d0, -3 * p0 - 2 * h * d0 + 3 * p1 - h * d1, 2 * p0 + h * d0 - 2 * p1 + h * d1], axis=-1
+            )
+
+        coefficients = np.zeros((n, 3 * m, 4))
+        coefficients[:, :m] = cubic(q[:-1], v[:-1], q[1:], v[1:])
+        coefficients[:, m : 2 * m] = cubic(v[:-1], a[:-1], v[1:], a[1:])
+        coefficients[:, 2 * m :, 0] = a[:-1]
+        coefficients[:, 2 * m :, 1] = a[1:] - a[:-1]
+        self.coefficients = coefficients
+        self.first = np.concatenate([q[0], v[0], a[0]])
+        self.last = np.concatenate([q[-1], v[-1], a[-1]])
+        self._basis = np.ones(4)
+
+    def __call__(self, t: float) -> np.ndarray:
+        """Stacked (q, q̇, q̈) at time t, (3 m,); a fresh array."""
+        s = (t - self.start) / self.step
+        if s <= 0.0:
+            return self.first.copy()
+        k = int(s)
+        if k >= self.intervals:
+            return self.last.copy()
+        s -= k
+        basis = self._basis
+        basis[1] = s
+        basis[2] = s * s
+        basis[3] = s * s * s
+        return self.coefficients[k] @ basis
 
 
 def crouch_pose(robot: Jumpbot, target: JumpTarget) -> np.ndarray:
