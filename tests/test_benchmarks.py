@@ -133,3 +133,64 @@ def test_quick_run_writes_plots_and_results(tmp_path):
     assert {r["tool"] for r in payload["records"]} >= {"jumpbot_pin", "pinocchio", "textbook", "sympy"}
     assert max(payload["max_relative_error_vs_pinocchio"].values()) <= TOL
     assert (tmp_path / "fig3.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def _eq9_by_hand(model, p, q, v, a2c):
+    """Eq. 9 written out: (H22 − H21 H11⁻¹ H12) q̈2c + (C + g)2 − H21 H11⁻¹ (C + g)1, H11⁻¹ by inversion."""
+    data = model.createData()
+    H = np.array(pin.crba(model, data, q))
+    H = np.triu(H) + np.triu(H, 1).T
+    b = np.array(pin.nonLinearEffects(model, data, q, v))
+    K = H[p:, :p] @ np.linalg.inv(H[:p, :p])
+    return (H[p:, p:] - K @ H[:p, p:]) @ a2c + b[p:] - K @ b[:p]
+
+
+def test_control_loop_quick_run_and_the_timed_step_is_eq9(robot, rng, capsys):
+    from benchmarks import control_loop
+    from jumpbot_pin.controller import JumpController
+    from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+
+    # the step that is timed is Eqs. 9-10: push-off on the ground model (q3 passive) ...
+    plan = plan_push_off(robot, JumpTarget())
+    controller = JumpController(robot, plan)
+    q0, v0 = controller.initial_state
+    gains = controller.gains
+    for t in (0.0, 0.3 * plan.duration, 0.8 * plan.duration):
+        q = q0 + np.r_[0.0, 0.0, rng.normal(scale=0.02, size=4)]
+        v = np.r_[0.0, 0.0, rng.normal(scale=0.3, size=4)]
+        qd, vd, ad = plan.sample(t)
+        a2c = ad[1:] + gains.kp * (qd[1:] - q[3:]) + gains.kd * (vd[1:] - v[3:])
+        tau = controller(t, "ground", q, v)
+        expected = _eq9_by_hand(robot.ground.model, 1, q[2:], v[2:], a2c)
+        assert np.allclose(tau, expected, rtol=1e-10, atol=1e-10), f"push-off\n{tau}\n{expected}"
+        # ... so the forward dynamics under that torque give the actuated accelerations q̈2 = q̈2c
+        acc = pin.aba(robot.ground.model, robot.ground.model.createData(), q[2:], v[2:], np.r_[0.0, tau])
+        assert np.allclose(acc[1:], a2c, rtol=1e-8, atol=1e-8), f"push-off q̈2\n{acc[1:]}\n{a2c}"
+    # ... and flight on the air model (q1-q3 passive): at its first step the stop quintic starts at the
+    # state itself with the plan's last acceleration, so q̈2c = plan.a[-1, 1:]
+    q = np.r_[0.0, 0.05, q0[2:]]
+    v = np.r_[0.1, 2.0, rng.normal(scale=0.5, size=4)]
+    tau = controller(plan.duration + 0.01, "air", q, v)
+    expected = _eq9_by_hand(robot.air.model, 3, q, v, plan.a[-1, 1:])
+    assert np.allclose(tau, expected, rtol=1e-10, atol=1e-10), f"flight\n{tau}\n{expected}"
+
+    # the benchmark's own check agrees on logged states of every regime, and its bare calls run
+    outcome, rows = control_loop.jump_log(robot, t_final=1.0)
+    for mode in control_loop.MODES:
+        assert rows[mode].size > 2, mode
+        replayed, timed = control_loop.controller_in(robot, outcome, rows, mode)
+        i = int(timed[len(timed) // 2])
+        q, v = outcome.result.q[i], outcome.result.v[i]
+        error = control_loop.eq9_error(replayed, mode, float(outcome.result.t[i]), q, v)
+        assert error <= control_loop.EQ9_TOL, (mode, error)
+        bare = control_loop.bare_calls(robot, mode)
+        bare(*((q[2:].copy(), v[2:].copy()) if mode != "flight" else (q, v)))
+
+    # the quick run prints every row (no timing is asserted)
+    control_loop.main(quick=True)
+    out = capsys.readouterr().out
+    assert "pin 4." in out and "load average" in out
+    rows = ("push_off", "flight", "landing", "run_jump (plan + simulate", "simulate only", "bare aba + RK4")
+    for row in rows + ("1.0 s", "2.0 s", "4.0 s", "per simulated s", "log-log exp."):
+        assert row in out, row
+    assert out.count("met") + out.count("MISSED") >= 7
