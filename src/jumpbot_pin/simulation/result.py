@@ -1,0 +1,188 @@
+"""The log of a hybrid simulation: samples, the ground reaction, COG, ZMP, and the event list.
+
+:class:`SimulationResult` is a frozen dataclass of plain arrays (one row per logged instant) plus a list of
+:class:`Event`; it saves to and loads from one ``.npz`` file without loss.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..errors import InvalidArgumentError
+
+__all__ = ["EVENT_KINDS", "Event", "SimulationResult"]
+
+#: Every kind of event a simulation can log.
+EVENT_KINDS = frozenset(
+    {"liftoff", "touchdown", "slip", "heel_contact", "fall", "joint_limit", "torque_limit", "end"}
+)
+
+_FORMAT = "jumpbot-simulation-1"
+
+
+class Event(NamedTuple):
+    """One event of a simulation: ``t, kind, details = event``.
+
+    Attributes:
+        time: when it happened, s (located by root finding to ~1e-12 s for crossings of the state).
+        kind: one of :data:`EVENT_KINDS`.
+        details: what happened, as plain numbers and strings (e.g. ``{"point": "knee_point"}``).
+    """
+
+    time: float
+    kind: str
+    details: dict
+
+
+def _plain(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays turned into Python numbers and lists (for JSON)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """Log of one run of :func:`~jumpbot_pin.simulation.simulate`.
+
+    Rows: one per control sample (or log time when the controller runs continuously), one at every event
+    that leaves the state unchanged, and two (just before and just after, same time stamp) at every event
+    that changes the phase or the velocities (lift-off, touchdown), so an impact's jump reads off the log.
+
+    Attributes:
+        t: (N,) time, s, non-decreasing.
+        phase: (N,) "ground" or "air".
+        q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad). On the ground q1, q2 = the pinned tip.
+        v: (N, 6) their rates (m/s, rad/s); v1 = v2 = 0 on the ground.
+        tau: (N, 3) motor torques applied from that instant on (after clipping), N m.
+        grf: (N, 2) force of the floor on the foot tip (Fx, Fz), N; zeros in the air.
+        com: (N, 2) COG (x, z), m.
+        com_velocity: (N, 2) COG velocity, m/s.
+        zmp: (N,) x of the zero moment point on the floor, m,
+            x_zmp = x_COG − (z_COG ẍ_COG − L̇_COG / M) / (z̈_COG + g)   (L_COG counter-clockwise);
+            NaN in the air.
+        energy: (N,) kinetic + potential energy, J.
+        events: list of :class:`Event`, in time order, ending with an "end" event.
+        torque_clips: (3,) how many times each motor's command was clipped to ± ``torque_limit``
+            (per control sample; per accepted step when the controller runs continuously).
+        settings: the run's settings (control rate, tolerances, friction coefficient, …), plain values.
+    """
+
+    t: np.ndarray
+    phase: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    tau: np.ndarray
+    grf: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    zmp: np.ndarray
+    energy: np.ndarray
+    events: list[Event] = field(default_factory=list)
+    torque_clips: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=np.int64))
+    settings: dict = field(default_factory=dict)
+
+    _ARRAYS = ("t", "phase", "q", "v", "tau", "grf", "com", "com_velocity", "zmp", "energy", "torque_clips")
+
+    def __post_init__(self) -> None:
+        for name in self._ARRAYS:
+            getattr(self, name).setflags(write=False)
+
+    # -- events ----------------------------------------------------------------------------------------
+    def events_of(self, kind: str) -> list[Event]:
+        """All events of one kind, in time order."""
+        if kind not in EVENT_KINDS:
+            raise InvalidArgumentError("kind", f"unknown event kind; expected one of {sorted(EVENT_KINDS)}", kind)
+        return [event for event in self.events if event.kind == kind]
+
+    def first_event(self, kind: str) -> Event | None:
+        """The first event of one kind, or None."""
+        found = self.events_of(kind)
+        return found[0] if found else None
+
+    @property
+    def end_reason(self) -> str:
+        """Why the run ended: "t_final" or the kind of the event that stopped it."""
+        return self.events[-1].details["reason"]
+
+    # -- phases ----------------------------------------------------------------------------------------
+    def phase_intervals(self) -> list[tuple[str, float, float]]:
+        """The phases in order, as (phase, t_start, t_end), s. Zero-length phases are left out."""
+        intervals: list[tuple[str, float, float]] = []
+        if len(self.t) == 0:
+            return intervals
+        start = 0
+        for i in range(1, len(self.t) + 1):
+            if i == len(self.t) or self.phase[i] != self.phase[start]:
+                t0, t1 = float(self.t[start]), float(self.t[i - 1])
+                if i < len(self.t):
+                    t1 = float(self.t[i])
+                if t1 > t0:
+                    intervals.append((str(self.phase[start]), t0, t1))
+                start = i
+        return intervals
+
+    def flight_time(self) -> float:
+        """Total time spent in the air, s."""
+        return sum(t1 - t0 for phase, t0, t1 in self.phase_intervals() if phase == "air")
+
+    def jump_height(self) -> float:
+        """Highest COG height reached minus the COG height at the start, m."""
+        return float(self.com[:, 1].max() - self.com[0, 1])
+
+    def at(self, time: float) -> int:
+        """Index of the last row logged at or before ``time`` (s)."""
+        return int(np.searchsorted(self.t, time, side="right") - 1)
+
+    # -- files -----------------------------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write the result to an ``.npz`` file (arrays as they are; events and settings as JSON); lossless.
+
+        Returns the path written (numpy appends ``.npz`` if it is missing).
+        """
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_name(path.name + ".npz")
+        arrays = {name: np.asarray(getattr(self, name)) for name in self._ARRAYS}
+        meta = {
+            "format": _FORMAT,
+            # repr of floats round-trips exactly through JSON's number syntax
+            "events": [[float(e.time), e.kind, _plain(e.details)] for e in self.events],
+            "settings": _plain(self.settings),
+        }
+        np.savez(path, _meta=np.array(json.dumps(meta)), **arrays)
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationResult:
+        """Read a result written by :meth:`save`."""
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                meta = json.loads(str(data["_meta"]))
+                arrays = {name: np.array(data[name]) for name in cls._ARRAYS}
+        except (OSError, KeyError, ValueError) as exc:
+            raise InvalidArgumentError("path", f"not a saved simulation result ({exc})", str(path)) from None
+        if meta.get("format") != _FORMAT:
+            raise InvalidArgumentError("path", f"unknown result format {meta.get('format')!r}", str(path))
+        events = [Event(float(t), str(kind), dict(details)) for t, kind, details in meta["events"]]
+        return cls(events=events, settings=meta["settings"], **arrays)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __repr__(self) -> str:
+        kinds = [e.kind for e in self.events]
+        return f"SimulationResult({len(self.t)} rows, t = {self.t[0]:.3f} … {self.t[-1]:.3f} s, events={kinds})"
+
