@@ -34,7 +34,7 @@ import pinocchio as pin
 
 from .errors import InvalidArgumentError
 from .robot import Jumpbot
-from .task_space import GroundTaskSolver, balance_gains
+from .task_space import GroundTaskSolver, characteristic_polynomial, gains_from_polynomial
 from .trajectory import PushOffPlan, Quintic
 
 __all__ = [
@@ -129,6 +129,13 @@ class PartitionedComputedTorque:
         r = pin.rnea(self.model, self.data, q, v, acc)
         if p == 1:
             return r[1:] - H[1:, 0] * (r[0] / H[0, 0])
+        if p == 3 and H[0, 1] == 0.0 and H[0, 0] == H[1, 1]:
+            # Planar floating base (x, z, θ): H11 = [[M, 0, a], [0, M, b], [a, b, I]], solved in closed form.
+            m, a, b, inertia = H[0, 0], H[0, 2], H[1, 2], H[2, 2]
+            r1, r2, r3 = r[0], r[1], r[2]
+            x3 = (r3 - (a * r1 + b * r2) / m) / (inertia - (a * a + b * b) / m)
+            x = np.array([(r1 - a * x3) / m, (r2 - b * x3) / m, x3])
+            return r[3:] - H[3:, :3] @ x
         return r[p:] - H[p:, :p] @ np.linalg.solve(H[:p, :p], r[:p])
 
     def tracking_torque(self, q, v, q2d, v2d, a2d, gains: TrackingGains) -> np.ndarray:
@@ -199,6 +206,7 @@ class JumpController:
         self.air_law = PartitionedComputedTorque(robot.air.model, 3)
         self.task = GroundTaskSolver(robot.ground.model)
         self._push_off = plan.sampler(slice(1, 4))
+        self._balance_polynomial = characteristic_polynomial(self.landing.balance_poles)
         self.gravity = 9.81
         self.reset()
 
@@ -262,25 +270,25 @@ class JumpController:
     def _landing(self, t, q, v):
         ep = self._episode
         qg, vg = q[2:], v[2:]
-        state = self.task.state(qg, vg)
+        x, z, vx, vz, momentum, trunk, trunk_rate = self.task.state_values(qg, vg)
         settings = self.landing
         if ep.mode != "landing":
             ep.mode = "landing"
             ep.touchdown_time = t
-            z, dz = state.com[1], min(state.com_velocity[1], 0.0)
+            dz = min(vz, 0.0)
             duration = max(settings.min_duration, 2.2 * settings.depth / max(-dz, 1e-6))
             ep.rest_height = z - settings.depth
             ep.landing_height = Quintic.fit(duration, (z, dz, 0.0), (ep.rest_height, 0.0, 0.0))
-            ep.trunk_hold = state.trunk_angle
-        zd, dzd, ddzd = ep.landing_height(t - ep.touchdown_time)
-        if t - ep.touchdown_time > ep.landing_height.duration:
+            ep.trunk_hold = trunk
+        elapsed = t - ep.touchdown_time
+        if elapsed < ep.landing_height.duration:
+            zd, dzd, ddzd = ep.landing_height.scalar(elapsed)
+        else:
             zd, dzd, ddzd = ep.rest_height, 0.0, 0.0
-        z, dz = state.com[1], state.com_velocity[1]
-        az = ddzd + settings.kp_height * (zd - z) + settings.kd_height * (dzd - dz)
-        omega2 = max((self.gravity + az) / max(z, 0.05), 1.0)
-        k1, k2, k3 = balance_gains(settings.balance_poles, omega2)
-        ell = state.angular_momentum / (self.task.mass * max(z, 0.05))
-        ax = -k1 * state.com[0] - k2 * state.com_velocity[0] - k3 * ell
-        at = settings.kp_trunk * (ep.trunk_hold - state.trunk_angle) - settings.kd_trunk * state.trunk_rate
-        acc = self.task.accelerations(qg, vg, np.array([ax, az]), at)
+        az = ddzd + settings.kp_height * (zd - z) + settings.kd_height * (dzd - vz)
+        height = max(z, 0.05)
+        k1, k2, k3 = gains_from_polynomial(self._balance_polynomial, max((self.gravity + az) / height, 1.0))
+        ax = -k1 * x - k2 * vx - k3 * momentum / (self.task.mass * height)
+        at = settings.kp_trunk * (ep.trunk_hold - trunk) - settings.kd_trunk * trunk_rate
+        acc = self.task.accelerations(qg, vg, (ax, az), at)
         return self.ground_law.torque(qg, vg, acc[1:])

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yourdfpy
 
 from .errors import DescriptionError
 
@@ -154,6 +153,8 @@ def load_description(
         raise DescriptionError(name, f"not well-formed XML ({exc})") from exc
     if root.tag != "robot":
         raise DescriptionError(name, f"the root element is <{root.tag}>, not <robot>")
+    import yourdfpy  # imported here: it pulls in trimesh and scipy.spatial (about 1 s)
+
     try:
         urdf = yourdfpy.URDF.load(
             io.BytesIO(xml.encode("utf-8")),

@@ -31,7 +31,13 @@ import pinocchio as pin
 
 from .errors import InvalidArgumentError
 
-__all__ = ["GroundTaskState", "GroundTaskSolver", "balance_gains"]
+__all__ = [
+    "GroundTaskState",
+    "GroundTaskSolver",
+    "balance_gains",
+    "characteristic_polynomial",
+    "gains_from_polynomial",
+]
 
 
 @dataclass(frozen=True)
@@ -63,9 +69,20 @@ def balance_gains(poles, omega2: float) -> tuple[float, float, float]:
         raise InvalidArgumentError("poles", "expected three negative numbers (1/s)", poles)
     if not omega2 > 0:
         raise InvalidArgumentError("omega2", "expected a positive number (1/s^2)", omega2)
-    _, a2, a1, a0 = np.poly(p)
+    return gains_from_polynomial(characteristic_polynomial(p), omega2)
+
+
+def characteristic_polynomial(poles) -> tuple[float, float, float]:
+    """(a2, a1, a0) of s³ + a2 s² + a1 s + a0 = Π (s − p_i), for three poles (1/s)."""
+    _, a2, a1, a0 = np.poly(np.asarray(poles, dtype=float))
+    return float(a2), float(a1), float(a0)
+
+
+def gains_from_polynomial(coefficients: tuple[float, float, float], omega2: float) -> tuple[float, float, float]:
+    """(k1, k2, k3) of the balance law for the characteristic polynomial ``coefficients`` = (a2, a1, a0)."""
+    a2, a1, a0 = coefficients
     k3 = -a0 / omega2
-    return float(a1), float(a2 - k3), float(k3)
+    return a1, a2 - k3, k3
 
 
 class GroundTaskSolver:
@@ -90,17 +107,30 @@ class GroundTaskSolver:
 
     def state(self, q: np.ndarray, v: np.ndarray) -> GroundTaskState:
         """Task quantities at (q, v); see :class:`GroundTaskState`."""
+        x, z, vx, vz, momentum, angle, rate = self.state_values(q, v)
+        return GroundTaskState(
+            com=np.array([x, z]),
+            com_velocity=np.array([vx, vz]),
+            angular_momentum=momentum,
+            trunk_angle=angle,
+            trunk_rate=rate,
+        )
+
+    def state_values(self, q: np.ndarray, v: np.ndarray) -> tuple[float, ...]:
+        """(x_c, z_c, ẋ_c, ż_c, L, θ_trunk, θ̇_trunk) as Python floats (the fast form of :meth:`state`)."""
         model, data = self.model, self.data
         pin.centerOfMass(model, data, q, v, False)
-        com = np.array(data.com[0])[[0, 2]]
-        vcom = np.array(data.vcom[0])[[0, 2]]
+        com, vcom = data.com[0], data.vcom[0]
         hg = pin.computeCentroidalMomentum(model, data, q, v)
-        return GroundTaskState(
-            com=com,
-            com_velocity=vcom,
-            angular_momentum=float(-hg.angular[1]),
-            trunk_angle=float(np.sum(q)),
-            trunk_rate=float(np.sum(v)),
+        qs, vs = q.tolist(), v.tolist()
+        return (
+            float(com[0]),
+            float(com[2]),
+            float(vcom[0]),
+            float(vcom[2]),
+            -float(hg.angular[1]),
+            qs[0] + qs[1] + qs[2] + qs[3],
+            vs[0] + vs[1] + vs[2] + vs[3],
         )
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, com_acc: np.ndarray, trunk_acc: float) -> np.ndarray:

@@ -21,6 +21,7 @@ are checked against the 20 N m limit before any simulation.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 
@@ -97,6 +98,16 @@ class Quintic:
         )
         values = basis @ self.coefficients
         return values[0], values[1], values[2]
+
+    def scalar(self, t: float) -> tuple[float, float, float]:
+        """(p, ṗ, p̈) of a scalar quintic at time t (clamped to [0, T]), as Python floats."""
+        T = self.duration
+        s = min(max(t / T, 0.0), 1.0)
+        c0, c1, c2, c3, c4, c5 = self.coefficients.tolist()
+        p = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+        dp = (c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))) / T
+        ddp = (2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))) / (T * T)
+        return p, dp, ddp
 
 
 @dataclass(frozen=True)
@@ -214,8 +225,12 @@ class PushOffPlan:
         q is interpolated from (q, q̇) at the table's ends of the interval, q̇ from (q̇, q̈), q̈ linearly.
         Outside [0, T] the end values are returned.
         """
-        out = self.sampler()(t)
+        out = self._full_sampler(t)
         return out[0:4].copy(), out[4:8].copy(), out[8:12].copy()
+
+    @functools.cached_property
+    def _full_sampler(self) -> HermiteTable:
+        return self.sampler()
 
     def sampler(self, columns=slice(None)) -> HermiteTable:
         """A fast evaluator t ↦ (q, q̇, q̈)[columns] stacked in one array (see :class:`HermiteTable`)."""
