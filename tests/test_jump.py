@@ -1,0 +1,86 @@
+"""The simulated vertical jump: the targets of the paper's Section 3.3 and the physics of the logged jump."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from jumpbot_pin.controller import JointPD, JumpController
+from jumpbot_pin.jump import run_jump
+from jumpbot_pin.simulation import simulate
+from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def default_jump(robot):
+    return run_jump(robot, JumpTarget(height=0.10), t_final=1.5)
+
+
+def test_default_jump_meets_its_targets(default_jump):
+    s = default_jump.summary
+    assert s["liftoff_time_s"] is not None and s["touchdown_time_s"] is not None
+    assert abs(s["jump_height_m"] - 0.10) < 0.005
+    assert max(s["peak_torque_Nm"].values()) <= 20.0 + 1e-12
+    assert s["max_friction_ratio"] < 0.8
+    assert s["com_drift_x_m"] < 0.01
+    assert s["landed"] and not s["fell"]
+    assert s["push_off_tracking_error_rad"]["max"] < 0.01
+
+
+def test_flight_follows_a_parabola_and_apex_matches_takeoff_velocity(default_jump):
+    result, s = default_jump.result, default_jump.summary
+    rows = np.flatnonzero(
+        (result.phase == "air") & (result.t > s["liftoff_time_s"]) & (result.t < s["touchdown_time_s"])
+    )
+    t, z = result.t[rows], result.com[rows, 1]
+    coefficients = np.polyfit(t - t[0], z, 2)
+    assert coefficients[0] == pytest.approx(-G / 2, rel=1e-6)
+    residual = z - np.polyval(coefficients, t - t[0])
+    assert np.max(np.abs(residual)) < 1e-7
+    # x of the COG moves at constant velocity in flight.
+    x = result.com[rows, 0]
+    line = np.polyfit(t, x, 1)
+    assert np.max(np.abs(x - np.polyval(line, t))) < 1e-7
+    vz = s["takeoff_velocity_mps"]
+    assert s["jump_height_m"] == pytest.approx(vz**2 / (2 * G), rel=1e-4)
+    # The COG height at touchdown is where the ballistic flight from lift-off puts it.
+    tf = s["flight_time_s"]
+    z_touchdown = result.com[rows[-1], 1] + result.com_velocity[rows[-1], 1] * (
+        s["touchdown_time_s"] - result.t[rows[-1]]
+    ) - G / 2 * (s["touchdown_time_s"] - result.t[rows[-1]]) ** 2
+    assert z_touchdown == pytest.approx(s["liftoff_com_height_m"] + vz * tf - G / 2 * tf**2, abs=1e-6)
+
+
+def test_liftoff_happens_when_the_foot_unloads(default_jump):
+    result, s = default_jump.result, default_jump.summary
+    before = (result.t < s["liftoff_time_s"]) & (result.phase == "ground")
+    assert np.all(result.grf[before, 1] > 0)
+    k = np.flatnonzero(before)[-1]
+    assert result.grf[k, 1] < 0.05 * 4.426 * G  # nearly unloaded at the last ground row
+
+
+def test_partitioned_controller_tracks_better_than_a_plain_pd(robot):
+    plan = plan_push_off(robot, JumpTarget(height=0.10))
+    T = plan.duration
+
+    def push_off_error(controller):
+        q0, v0 = robot.air_state(plan.q[0], plan.v[0])
+        result = simulate(robot, controller, q0, v0, 0.9 * T, stop_on=frozenset({"fall", "liftoff"}))
+        rows = result.phase == "ground"
+        desired = np.array([plan.sample(t)[0][1:] for t in result.t[rows]])
+        return float(np.sqrt(np.mean((desired - result.q[rows, 3:]) ** 2)))
+
+    computed = JumpController(robot, plan)
+    pd = JointPD(computed.desired_joints, kp=150.0, kd=6.0)
+    error_ct, error_pd = push_off_error(computed), push_off_error(pd)
+    assert error_ct < 0.2 * error_pd, (error_ct, error_pd)
+
+
+@pytest.mark.parametrize("height", [0.05, 0.15])
+def test_other_heights_land_and_stand(robot, height):
+    s = run_jump(robot, JumpTarget(height=height), t_final=1.5).summary
+    assert abs(s["jump_height_m"] - height) < 0.005
+    assert s["landed"] and not s["fell"]
+    assert s["com_drift_x_m"] < 0.01
