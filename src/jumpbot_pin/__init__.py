@@ -8,6 +8,7 @@ Quick start::
     robot.air.mass_matrix(q), robot.air.com(q)
 """
 
+from .controller import JointPD, JumpController, LandingSettings, PartitionedComputedTorque, TrackingGains
 from .description import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
 from .errors import (
     DescriptionError,
@@ -16,6 +17,7 @@ from .errors import (
     JumpbotError,
     SimulationError,
 )
+from .jump import JumpOutcome, run_jump
 from .model import JointLimits, PlanarModel
 from .partition import PartitionedDynamics, partition, partition_terms, passive_acceleration
 from .robot import (
@@ -29,6 +31,8 @@ from .robot import (
     load,
     load_planar,
 )
+from .simulation import Event, SimulationResult, simulate
+from .trajectory import JumpPlanningError, JumpTarget, PushOffPlan, plan_push_off
 
 __version__ = "0.1.0"
 
@@ -39,6 +43,17 @@ __all__ = [
     "DEFAULT_URDF",
     "JUMPBOT_LINKS",
     "AirModel",
+    "Event",
+    "JointPD",
+    "JumpController",
+    "JumpOutcome",
+    "JumpPlanningError",
+    "JumpTarget",
+    "LandingSettings",
+    "PartitionedComputedTorque",
+    "PushOffPlan",
+    "SimulationResult",
+    "TrackingGains",
     "DescriptionError",
     "GroundModel",
     "InfeasibleJumpError",
@@ -55,6 +70,9 @@ __all__ = [
     "load_description",
     "load_planar",
     "partition",
+    "plan_push_off",
+    "run_jump",
+    "simulate",
     "partition_terms",
     "passive_acceleration",
 ]
