@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Simulate a vertical jump: the same as ``jumpbot jump`` (all its options apply).
 
-    python scripts/jump.py --height 0.10 --out out/jump
+python scripts/jump.py --height 0.10 --out out/jump
 """
 
 import sys

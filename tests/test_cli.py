@@ -14,9 +14,21 @@ from jumpbot_pin.cli import main
 from jumpbot_pin.simulation import SimulationResult
 
 SUMMARY_KEYS = {
-    "jump_height_m", "target_height_m", "liftoff_time_s", "touchdown_time_s", "flight_time_s",
-    "takeoff_velocity_mps", "peak_torque_Nm", "torque_limit_hits", "max_grf_N", "max_friction_ratio",
-    "com_drift_x_m", "landed", "fell", "events", "wall_time_s",
+    "jump_height_m",
+    "target_height_m",
+    "liftoff_time_s",
+    "touchdown_time_s",
+    "flight_time_s",
+    "takeoff_velocity_mps",
+    "peak_torque_Nm",
+    "torque_limit_hits",
+    "max_grf_N",
+    "max_friction_ratio",
+    "com_drift_x_m",
+    "landed",
+    "fell",
+    "events",
+    "wall_time_s",
 }
 
 
@@ -29,7 +41,14 @@ def jump_dir(tmp_path_factory):
 
 
 def test_jump_writes_every_output(jump_dir):
-    for name in ("summary.json", "trajectory.npz", "trajectory.csv", "configurations.png", "com.png", "signals.png"):
+    for name in (
+        "summary.json",
+        "trajectory.npz",
+        "trajectory.csv",
+        "configurations.png",
+        "com.png",
+        "signals.png",
+    ):
         path = jump_dir / name
         assert path.is_file() and path.stat().st_size > 0, name
     summary = json.loads((jump_dir / "summary.json").read_text())
@@ -107,10 +126,13 @@ def test_model_and_plan_commands(capsys):
 
 
 def test_module_and_script_entry_points_run(tmp_path):
-    for cmd in ([sys.executable, "-m", "jumpbot_pin", "plan", "--height", "0.05"],
-                [sys.executable, "scripts/jump.py", "--height", "-1"]):
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
-                              cwd=os.path.dirname(os.path.dirname(__file__)))
+    for cmd in (
+        [sys.executable, "-m", "jumpbot_pin", "plan", "--height", "0.05"],
+        [sys.executable, "scripts/jump.py", "--height", "-1"],
+    ):
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=120, cwd=os.path.dirname(os.path.dirname(__file__))
+        )
         if "--height" in cmd and "-1" in cmd:
             assert proc.returncode == 2 and proc.stderr.strip()
         else:

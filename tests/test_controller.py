@@ -1,4 +1,4 @@
-"""The computed-torque law of Eqs. 9-10 on the partitioned model, checked against an independent transcription."""
+"""The computed-torque law of Eqs. 9-10 on the partitioned model, against an independent transcription."""
 
 from __future__ import annotations
 
@@ -20,7 +20,9 @@ def _eq9_by_hand(H, C, g, p, q2, v2, q2d, v2d, a2d, kp, kd):
 
 
 @pytest.mark.parametrize("which, passive", [("ground", 1), ("air", 3)])
-def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_acceleration(robot, rng, which, passive):
+def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_acceleration(
+    robot, rng, which, passive
+):
     model = getattr(robot, which)
     law = PartitionedComputedTorque(model.model, passive)
     gains = TrackingGains(kp=900.0, kd=60.0)
@@ -34,7 +36,9 @@ def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_accel
         tau = law.tracking_torque(q, v, q2d, v2d, a2d, gains)
         np.testing.assert_allclose(tau, expected, rtol=1e-10, atol=1e-10)
         np.testing.assert_allclose(
-            computed_torque(H, C, g, passive, q[-3:], v[-3:], q2d, v2d, a2d, gains.kp, gains.kd), expected, atol=1e-10
+            computed_torque(H, C, g, passive, q[-3:], v[-3:], q2d, v2d, a2d, gains.kp, gains.kd),
+            expected,
+            atol=1e-10,
         )
         # Applying the torque, the actuated joints accelerate exactly as commanded (Eq. 9 inverts Eq. 8).
         acc = model.forward_dynamics(q, v, tau)

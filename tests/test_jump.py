@@ -47,9 +47,11 @@ def test_flight_follows_a_parabola_and_apex_matches_takeoff_velocity(default_jum
     assert s["jump_height_m"] == pytest.approx(vz**2 / (2 * G), rel=1e-4)
     # The COG height at touchdown is where the ballistic flight from lift-off puts it.
     tf = s["flight_time_s"]
-    z_touchdown = result.com[rows[-1], 1] + result.com_velocity[rows[-1], 1] * (
-        s["touchdown_time_s"] - result.t[rows[-1]]
-    ) - G / 2 * (s["touchdown_time_s"] - result.t[rows[-1]]) ** 2
+    z_touchdown = (
+        result.com[rows[-1], 1]
+        + result.com_velocity[rows[-1], 1] * (s["touchdown_time_s"] - result.t[rows[-1]])
+        - G / 2 * (s["touchdown_time_s"] - result.t[rows[-1]]) ** 2
+    )
     assert z_touchdown == pytest.approx(s["liftoff_com_height_m"] + vz * tf - G / 2 * tf**2, abs=1e-6)
 
 

@@ -20,7 +20,9 @@ def test_solution_realises_the_tasks_and_needs_no_hinge_torque(robot, rng):
         forces = robot.ground.inverse_dynamics(q, v, acc)
         assert abs(forces[0]) < 1e-9
         q_air, v_air = robot.air_state(q, v)
-        np.testing.assert_allclose(robot.air.com_acceleration(q_air, v_air, np.r_[0, 0, acc]), com_acc, atol=1e-9)
+        np.testing.assert_allclose(
+            robot.air.com_acceleration(q_air, v_air, np.r_[0, 0, acc]), com_acc, atol=1e-9
+        )
         assert acc.sum() == pytest.approx(trunk_acc, abs=1e-9)
 
 

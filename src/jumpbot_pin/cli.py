@@ -1,5 +1,7 @@
-"""Command line: ``jumpbot jump`` simulates a vertical jump and writes its outputs; ``jumpbot model`` prints
-the model summary; ``jumpbot plan`` checks a jump's feasibility without simulating.
+"""The ``jumpbot`` command line: simulate a jump, check its feasibility, print the model.
+
+``jumpbot jump`` simulates a vertical jump and writes its outputs; ``jumpbot model`` prints the model
+summary; ``jumpbot plan`` checks a jump's feasibility without simulating.
 
 Testable in-process: ``main(["jump", "--height", "0.1", "--out", "out"])`` returns the exit code (0 ok,
 1 the request cannot be done — e.g. an infeasible jump, 2 bad arguments). Errors are one line on stderr.
@@ -48,21 +50,37 @@ def get_argument_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     jump = sub.add_parser("jump", help="simulate a vertical jump and write its outputs")
-    jump.add_argument("--height", type=_positive, default=0.10, help="target jump height in m (apex COG "
-                      "height above the lift-off COG height; default 0.10)")
-    jump.add_argument("--duration", type=_positive, default=None,
-                      help="push-off duration in s (default: derived from the height and --rise)")
+    jump.add_argument(
+        "--height",
+        type=_positive,
+        default=0.10,
+        help="target jump height in m (apex COG height above the lift-off COG height; default 0.10)",
+    )
+    jump.add_argument(
+        "--duration",
+        type=_positive,
+        default=None,
+        help="push-off duration in s (default: derived from the height and --rise)",
+    )
     jump.add_argument("--rise", type=_positive, default=0.12, help="COG rise during the push-off, m")
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
-    jump.add_argument("--control-rate", type=_rate, default=1000.0,
-                      help="controller rate in Hz, or 'none' for a continuous controller (default 1000)")
+    jump.add_argument(
+        "--control-rate",
+        type=_rate,
+        default=1000.0,
+        help="controller rate in Hz, or 'none' for a continuous controller (default 1000)",
+    )
     jump.add_argument("--friction", type=_positive, default=0.8, help="friction coefficient at the tip")
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
     jump.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
-    jump.add_argument("--progress", choices=("auto", "on", "off"), default="auto",
-                      help="progress bar on stderr (auto: when stderr is a terminal)")
+    jump.add_argument(
+        "--progress",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="progress bar on stderr (auto: when stderr is a terminal)",
+    )
     jump.add_argument("--quiet", action="store_true", help="print only the output folder")
 
     plan = sub.add_parser("plan", help="check a jump's feasibility (torques) without simulating")
@@ -72,10 +90,6 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG)")
     return parser
-
-
-
-
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -145,8 +159,13 @@ def _progress_bar(mode: str, t_final: float):
         return None, None
     from tqdm import tqdm
 
-    bar = tqdm(total=round(t_final, 3), unit="sim s", file=sys.stderr, leave=False,
-               bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
+    bar = tqdm(
+        total=round(t_final, 3),
+        unit="sim s",
+        file=sys.stderr,
+        leave=False,
+        bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]",
+    )
 
     def update(t_sim: float, _t_final: float) -> None:
         bar.n = round(min(t_sim, t_final), 3)
@@ -216,8 +235,18 @@ def _write_csv(result, path: Path) -> None:
         ["t_s", "phase"]
         + [f"q{i}" for i in range(1, 7)]
         + [f"v{i}" for i in range(1, 7)]
-        + ["tau_ankle_Nm", "tau_knee_Nm", "tau_hip_Nm", "grf_x_N", "grf_z_N", "com_x_m", "com_z_m",
-           "com_vx_mps", "com_vz_mps", "zmp_x_m"]
+        + [
+            "tau_ankle_Nm",
+            "tau_knee_Nm",
+            "tau_hip_Nm",
+            "grf_x_N",
+            "grf_z_N",
+            "com_x_m",
+            "com_z_m",
+            "com_vx_mps",
+            "com_vz_mps",
+            "zmp_x_m",
+        ]
     )
     with open(path, "w", newline="", encoding="utf-8") as fh:
         writer = csv.writer(fh)
@@ -240,7 +269,8 @@ def _human_summary(s: dict, out: Path, written: list[str], html: Path | None) ->
         f"  jump height      {_fmt(s['jump_height_m'], 'm', 4)}  (apex COG − lift-off COG)",
         f"  lift-off         {_fmt(s['liftoff_time_s'], 's')}   take-off velocity "
         f"{_fmt(s['takeoff_velocity_mps'], 'm/s')}",
-        f"  touchdown        {_fmt(s['touchdown_time_s'], 's')}   flight time {_fmt(s['flight_time_s'], 's')}",
+        f"  touchdown        {_fmt(s['touchdown_time_s'], 's')}   "
+        f"flight time {_fmt(s['flight_time_s'], 's')}",
         f"  peak torque      {peak} N m (limit {s['torque_limit_Nm']:.0f}; clipped samples "
         f"{s['torque_limit_hits']})",
         f"  push-off error   rms {_fmt(s['push_off_tracking_error_rad']['rms'], 'rad', 5)}, "

@@ -158,6 +158,7 @@ class JointPD:
         self.kd = float(kd)
 
     def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Motor torques (3,) N m at time t for the air-coordinate state (q, v) (the phase is ignored)."""
         q2d, v2d = self.reference(t)
         return self.kp * (q2d - q[3:]) + self.kd * (v2d - v[3:])
 
@@ -230,6 +231,7 @@ class JumpController:
         return q[1:], v[1:]
 
     def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Motor torques (3,) N m for time t (s), phase "ground"/"air" and the air-coordinate state (q, v)."""
         ep = self._episode
         if phase == "air":
             return self._flight(t, q, v)

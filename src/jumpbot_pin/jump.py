@@ -124,7 +124,9 @@ def summarize(
         com_speed = float(np.max(np.linalg.norm(result.com_velocity[recent], axis=1)))
         landed = joint_speed < REST_SPEED[0] and com_speed < REST_SPEED[1]
     push = (t <= plan.duration) & ground_rows & (t < (liftoff_time if liftoff_time is not None else math.inf))
-    errors = np.array([plan.sample(tk)[0][1:] for tk in t[push]]) - result.q[push, 3:] if np.any(push) else None
+    errors = (
+        np.array([plan.sample(tk)[0][1:] for tk in t[push]]) - result.q[push, 3:] if np.any(push) else None
+    )
     return {
         "target_height_m": plan.target.height,
         "push_off_duration_s": plan.duration,

@@ -28,8 +28,10 @@ LINK_COLOURS = {
 _PHASE_COLOUR = {"air": "#dbe9f7"}
 
 
-def draw_robot(ax, robot: Jumpbot, q_air, *, offset: float = 0.0, alpha: float = 1.0, com: bool = True) -> None:
-    """Draw the robot at air configuration ``q_air`` (6,) as a stick figure on ``ax`` (x shifted by offset)."""
+def draw_robot(
+    ax, robot: Jumpbot, q_air, *, offset: float = 0.0, alpha: float = 1.0, com: bool = True
+) -> None:
+    """Draw the robot at air configuration ``q_air`` (6,) as a stick figure on ``ax``, x shifted by offset."""
     poses = robot.air.link_poses(q_air)
     points = robot.air.contact_points(q_air)
     heel, tip = points["heel"], points["foot_tip"]
@@ -64,8 +66,10 @@ def _shade_phases(ax, result) -> None:
 
 
 def configuration_figure(robot: Jumpbot, result, *, count: int = 12, spacing: float = 0.32):
-    """Stick figures through the jump, side by side (cf. the paper's Fig. 9); times chosen evenly up to
-    the end of the landing, with lift-off and touchdown included."""
+    """Stick figures through the jump, side by side (cf. the paper's Fig. 9).
+
+    Times are chosen evenly up to the end of the landing, with lift-off and touchdown included.
+    """
     t = result.t
     times = list(np.linspace(t[0], t[-1] * 0.6 if t[-1] > 0.8 else t[-1], count))
     for kind in ("liftoff", "touchdown"):
@@ -98,8 +102,13 @@ def com_figure(result, plan=None):
         _shade_phases(ax, result)
     ax_z.plot(result.t, result.com[:, 1], color="k", label="COG height (simulated)")
     if plan is not None:
-        ax_z.plot(plan.t, plan.com[:, 1] + result.com[0, 1] - plan.com[0, 1], "--", color="tab:red",
-                  label="desired push-off")
+        ax_z.plot(
+            plan.t,
+            plan.com[:, 1] + result.com[0, 1] - plan.com[0, 1],
+            "--",
+            color="tab:red",
+            label="desired push-off",
+        )
     for kind, style in (("liftoff", "tab:green"), ("touchdown", "tab:purple")):
         for event in result.events_of(kind):
             for ax in (ax_z, ax_x):

@@ -54,8 +54,11 @@ def link_table(robot: Jumpbot) -> list[dict]:
 
 def model_summary(robot: Jumpbot) -> str:
     """Text summary: Tab. 1 as loaded, total mass, the two models, COG at the standing pose."""
-    lines = ["jumping robot, loaded from " + robot.description.source, "",
-             "link    mass/kg  length/mm  COG along/mm  COG perp/mm  inertia/kg mm^2"]
+    lines = [
+        "jumping robot, loaded from " + robot.description.source,
+        "",
+        "link    mass/kg  length/mm  COG along/mm  COG perp/mm  inertia/kg mm^2",
+    ]
     for row in link_table(robot):
         lines.append(
             f"{row['link']:<7} {row['mass_kg']:7.3f}  {1000 * row['length_m']:9.1f}  "

@@ -78,7 +78,9 @@ def characteristic_polynomial(poles) -> tuple[float, float, float]:
     return float(a2), float(a1), float(a0)
 
 
-def gains_from_polynomial(coefficients: tuple[float, float, float], omega2: float) -> tuple[float, float, float]:
+def gains_from_polynomial(
+    coefficients: tuple[float, float, float], omega2: float
+) -> tuple[float, float, float]:
     """(k1, k2, k3) of the balance law for the characteristic polynomial ``coefficients`` = (a2, a1, a0)."""
     a2, a1, a0 = coefficients
     k3 = -a0 / omega2
@@ -95,7 +97,9 @@ class GroundTaskSolver:
 
     def __init__(self, model: pin.Model) -> None:
         if model.nv != 4:
-            raise InvalidArgumentError("model", f"expected the 4-DOF ground model, got nv = {model.nv}", model)
+            raise InvalidArgumentError(
+                "model", f"expected the 4-DOF ground model, got nv = {model.nv}", model
+            )
         self.model = model
         self.data = model.createData()
         self.mass = float(sum(i.mass for i in model.inertias))
@@ -133,7 +137,9 @@ class GroundTaskSolver:
             vs[0] + vs[1] + vs[2] + vs[3],
         )
 
-    def accelerations(self, q: np.ndarray, v: np.ndarray, com_acc: np.ndarray, trunk_acc: float) -> np.ndarray:
+    def accelerations(
+        self, q: np.ndarray, v: np.ndarray, com_acc: np.ndarray, trunk_acc: float
+    ) -> np.ndarray:
         """Ground accelerations q̈ (4,) for the desired COG acceleration (2,) m/s² and trunk one, rad/s².
 
         Raises:
@@ -156,4 +162,6 @@ class GroundTaskSolver:
         try:
             return np.linalg.solve(lhs, rhs)
         except np.linalg.LinAlgError:
-            raise InvalidArgumentError("q", "COG/trunk task system is singular at this configuration", q) from None
+            raise InvalidArgumentError(
+                "q", "COG/trunk task system is singular at this configuration", q
+            ) from None

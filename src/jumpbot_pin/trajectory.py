@@ -257,7 +257,8 @@ class HermiteTable:
         def cubic(p0, d0, p1, d1):
             # Hermite p(s) = p0 h00 + h d0 h10 + p1 h01 + h d1 h11 in monomials of s.
             return np.stack(
-                [p0, h * d0, -3 * p0 - 2 * h * d0 + 3 * p1 - h * d1, 2 * p0 + h * d0 - 2 * p1 + h * d1], axis=-1
+                [p0, h * d0, -3 * p0 - 2 * h * d0 + 3 * p1 - h * d1, 2 * p0 + h * d0 - 2 * p1 + h * d1],
+                axis=-1,
             )
 
         coefficients = np.zeros((n, 3 * m, 4))
@@ -310,7 +311,9 @@ def crouch_pose(robot: Jumpbot, target: JumpTarget) -> np.ndarray:
             "pose", f"no crouch with the COG {target.crouch_height:.3f} m above the tip for these angles"
         )
     if not (np.all(q >= lower) and np.all(q <= upper)):
-        raise JumpPlanningError("joint_limit", f"the crouch {np.round(q, 3).tolist()} leaves the joint limits")
+        raise JumpPlanningError(
+            "joint_limit", f"the crouch {np.round(q, 3).tolist()} leaves the joint limits"
+        )
     return q
 
 
@@ -364,9 +367,7 @@ def _integrate(robot: Jumpbot, target: JumpTarget) -> PushOffPlan:
     z0 = target.crouch_height
     v_to = target.takeoff_velocity
     height = Quintic.fit(T, (z0, 0.0, 0.0), (z0 + target.rise, v_to, -g))
-    trunk = Quintic.fit(
-        T, (target.crouch_trunk_angle, 0.0, 0.0), (target.takeoff_trunk_angle, 0.0, 0.0)
-    )
+    trunk = Quintic.fit(T, (target.crouch_trunk_angle, 0.0, 0.0), (target.takeoff_trunk_angle, 0.0, 0.0))
     # The vertical reaction M (z̈ + g) must stay positive before T and the COG must keep rising.
     for s in np.linspace(0.0, 1.0, 201)[:-1]:
         _, dz, ddz = height(s * T)
