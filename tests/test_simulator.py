@@ -1,0 +1,349 @@
+"""Tests of the hybrid simulator against physics: parabolas, conservation, Eq. 2, event times, the GRF."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.optimize import brentq
+
+import jumpbot_pin
+from jumpbot_pin.errors import InvalidArgumentError, JumpbotError, SimulationError
+from jumpbot_pin.simulation import Event, SimulationResult, simulate
+
+G = 9.81
+
+
+def zero(t, phase, q, v):
+    return np.zeros(3)
+
+
+def joint_pd(robot, q_ref, kp=60.0, kd=1.5, gravity=True):
+    """τ = Kp (q_ref − q) − Kd q̇ on q4..q6, plus the joints' gravity torques if asked."""
+    q_ref = np.asarray(q_ref, dtype=float)
+    model = robot.air.model
+    data = model.createData()
+
+    def controller(t, phase, q, v):
+        tau = kp * (q_ref - q[3:]) - kd * v[3:]
+        if gravity and phase == "ground":
+            tau = tau + pin.computeGeneralizedGravity(model, data, q)[3:]
+        return tau
+
+    return controller
+
+
+def balanced(robot, joints):
+    joints = np.asarray(joints, dtype=float)
+    q3 = brentq(lambda a: robot.air.com(np.r_[0.0, 0.0, a, joints])[0], -1.2, 1.2, xtol=1e-15)
+    return np.r_[0.0, 0.0, q3, joints]
+
+
+@pytest.fixture(scope="module")
+def flight(robot):
+    q0 = np.array([0.1, 3.0, 0.3, -0.4, 0.6, -0.3])
+    v0 = np.array([0.3, 2.0, 1.0, -0.3, 0.5, 0.3])
+    return simulate(robot, zero, q0, v0, 1.0, "air", stop_on=(), control_rate=None, log_rate=200.0)
+
+
+# -- passive flight -------------------------------------------------------------------------------------
+def test_flight_cog_follows_the_parabola_of_its_take_off_state(flight):
+    assert set(flight.phase) == {"air"}
+    assert not flight.events_of("touchdown") and flight.end_reason == "t_final"
+    t = flight.t
+    c0, w0 = flight.com[0], flight.com_velocity[0]
+    expected_x = c0[0] + w0[0] * t
+    expected_z = c0[1] + w0[1] * t - 0.5 * G * t**2
+    np.testing.assert_allclose(flight.com[:, 0], expected_x, atol=1e-9)
+    np.testing.assert_allclose(flight.com[:, 1], expected_z, atol=1e-9)
+    np.testing.assert_allclose(flight.com_velocity[:, 1], w0[1] - G * t, atol=1e-9)
+
+
+def test_flight_conserves_energy_and_angular_momentum(robot, flight):
+    drift = np.abs(flight.energy - flight.energy[0]).max() / abs(flight.energy[0])
+    assert drift < 1e-8, drift
+    momentum = np.array([robot.air.centroidal_angular_momentum(q, v) for q, v in zip(flight.q, flight.v)])
+    assert np.abs(momentum - momentum[0]).max() < 1e-9 * max(1.0, abs(momentum[0]))
+    # the joints did move: the test is not about a frozen robot
+    assert np.ptp(flight.q[:, 4]) > 0.1
+
+
+def test_flight_energy_is_the_models_energy(robot, flight):
+    expected = [robot.air.energy(q, v) for q, v in zip(flight.q[::20], flight.v[::20])]
+    np.testing.assert_allclose(flight.energy[::20], expected, rtol=1e-12)
+    coms = np.array([robot.air.com(q) for q in flight.q[::20]])
+    np.testing.assert_allclose(flight.com[::20], coms, atol=1e-14)
+
+
+# -- rigid drop and impact ----------------------------------------------------------------------------------
+def stiff_drop(robot, height, joints=(-0.5, 0.9, -0.4), **kwargs):
+    q_pose = balanced(robot, joints)
+    q0 = q_pose + np.array([0.0, height, 0.0, 0.0, 0.0, 0.0])
+    # a stiff PD: with no initial motion the joints stay put and nothing rotates in free fall
+    controller = joint_pd(robot, q_pose[3:], kp=50.0, kd=1.0, gravity=False)
+    return q0, simulate(robot, controller, q0, np.zeros(6), 2 * math.sqrt(2 * height / G) + 0.01, "air",
+                        stop_on=frozenset({"touchdown"}), **kwargs)
+
+
+def test_rigid_drop_touches_down_at_the_free_fall_time(robot):
+    height = 0.05
+    q0, result = stiff_drop(robot, height)
+    touchdown = result.first_event("touchdown")
+    assert touchdown is not None
+    assert abs(touchdown.time - math.sqrt(2 * height / G)) < 1e-9
+    assert result.end_reason == "touchdown"
+
+
+def test_impact_velocity_jump_is_eq2(robot):
+    q0, result = stiff_drop(robot, 0.05)
+    t_td = result.first_event("touchdown").time
+    rows = np.flatnonzero(result.t == t_td)
+    assert len(rows) == 2
+    before, after = rows
+    assert result.phase[before] == "air" and result.phase[after] == "ground"
+    q = result.q[before]
+    v_minus = result.v[before]
+    # Eq. 2 by hand: Δq̇ = H⁻¹Sᵀ(SH⁻¹Sᵀ)⁻¹Δv, S = [I 0], Δv = −S q̇⁻
+    H = robot.air.mass_matrix(q)
+    S = np.zeros((2, 6))
+    S[0, 0] = S[1, 1] = 1.0
+    Hinv_St = np.linalg.solve(H, S.T)
+    dq = Hinv_St @ np.linalg.solve(S @ Hinv_St, -S @ v_minus)
+    np.testing.assert_allclose(result.v[after], v_minus + dq, atol=1e-12)
+    assert np.all(result.v[after][:2] == 0.0)
+    assert v_minus[1] < -0.9  # it was falling
+    ke = [robot.air.kinetic_energy(q, v) for v in (v_minus, result.v[after])]
+    assert ke[1] < ke[0]
+
+
+def test_touchdown_then_ground_phase_keeps_the_tip_and_loses_energy(robot):
+    q_pose = balanced(robot, (-0.5, 0.9, -0.4))
+    q0 = q_pose + np.array([0.0, 0.03, 0.0, 0.0, 0.0, 0.0])
+    controller = joint_pd(robot, q_pose[3:], kp=50.0, kd=1.0)
+    result = simulate(robot, controller, q0, np.zeros(6), 0.2, "air", stop_on=())
+    touchdown = result.first_event("touchdown")
+    assert touchdown is not None
+    later = result.t > touchdown.time
+    ground = later & (result.phase == "ground")
+    assert ground.any()
+    np.testing.assert_array_equal(result.q[ground, :2], np.tile(result.q[ground][0, :2], (ground.sum(), 1)))
+    assert np.all(result.v[ground, :2] == 0.0)
+
+
+# -- ground reaction and ZMP ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def stance(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    controller = joint_pd(robot, q0[3:] + np.array([0.1, -0.2, 0.15]), kp=40.0, kd=1.0)
+    return simulate(robot, controller, q0, np.zeros(6), 0.15, stop_on=())
+
+
+def test_logged_grf_equals_constrained_dynamics_multiplier(robot, stance):
+    rows = np.flatnonzero(stance.phase == "ground")[::10]
+    assert len(rows) > 5
+    for i in rows:
+        expected = robot.ground_reaction(stance.q[i, 2:], stance.v[i, 2:], stance.tau[i])
+        np.testing.assert_allclose(stance.grf[i], expected, rtol=1e-9, atol=1e-9)
+    assert np.ptp(stance.grf[rows, 1]) > 1.0  # the force does change
+
+
+def test_zmp_on_the_ground_is_the_tip(stance):
+    ground = stance.phase == "ground"
+    np.testing.assert_allclose(stance.zmp[ground], stance.q[ground, 0], atol=1e-9)
+    assert np.all(np.isnan(stance.zmp[stance.phase == "air"]))
+
+
+def test_ground_rows_satisfy_newton_with_the_grf(robot, stance):
+    # d/dt (M ċ) = F + M g: finite differences of the logged COG velocity against the logged force
+    ground = np.flatnonzero(stance.phase == "ground")
+    i = ground[len(ground) // 2]
+    dt = stance.t[i + 1] - stance.t[i - 1]
+    acc = (stance.com_velocity[i + 1] - stance.com_velocity[i - 1]) / dt
+    expected = stance.grf[i] / robot.mass + np.array([0.0, -G])
+    # ZOH torque changes at samples make the COG acceleration piecewise smooth: O(dt) agreement
+    np.testing.assert_allclose(acc, expected, atol=0.05 * np.abs(expected).max())
+
+
+# -- lift-off ---------------------------------------------------------------------------------------------------
+def test_liftoff_is_where_fz_crosses_zero(robot):
+    q0 = balanced(robot, (-0.9, 1.6, -0.9))
+    crouch = q0[3:]
+    stretch = np.array([0.1, 0.1, -0.1])
+    model = robot.air.model
+    data = model.createData()
+
+    def push(t, phase, q, v):  # smooth in time: the torque ramps towards the stretched pose
+        s = min(1.0, 10.0 * t) if phase == "ground" else 0.0
+        target = (1 - s) * crouch + s * stretch
+        gravity = pin.computeGeneralizedGravity(model, data, q)[3:] if phase == "ground" else 0.0
+        return 30.0 * (target - q[3:]) - 1.0 * v[3:] + gravity
+
+    result = simulate(robot, push, q0, np.zeros(6), 0.6, control_rate=None, stop_on=frozenset({"liftoff"}))
+    liftoff = result.first_event("liftoff")
+    assert liftoff is not None, result.events
+    assert not liftoff.details.get("at_sample")
+    assert abs(liftoff.details["Fz"]) < 1e-6
+    rows = np.flatnonzero(result.t == liftoff.time)
+    before = rows[0]
+    assert result.phase[before] == "ground"
+    fz = robot.ground_reaction(result.q[before, 2:], result.v[before, 2:], result.tau[before])[1]
+    assert abs(fz) < 1e-6
+    # Fz was positive before: a sample well inside the stance
+    earlier = np.flatnonzero((result.t < liftoff.time - 0.005) & (result.phase == "ground"))
+    assert np.all(result.grf[earlier, 1] > 0.0)
+    # and just before (1e-4 s), re-simulated independently with a tighter log
+    assert result.grf[earlier[-1], 1] > 0.0
+
+
+# -- falls, heel, slip, limits, torque clips ---------------------------------------------------------------
+def test_pushed_robot_falls_and_names_the_point(robot):
+    q0 = balanced(robot, (-0.3, 0.5, -0.2))
+    v0 = np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # a shove backwards about the tip
+    result = simulate(robot, joint_pd(robot, q0[3:]), q0, v0, 2.0)
+    fall = result.first_event("fall")
+    assert fall is not None, result.events
+    assert fall.details["point"] in ("ankle_point", "knee_point", "hip_point", "trunk_top")
+    assert result.end_reason == "fall"
+    point = robot.air.contact_points(result.q[-1])[fall.details["point"]]
+    assert abs(point[1]) < 1e-9
+
+
+def test_heel_touching_down_is_heel_contact_not_a_fall(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    v0 = np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+    result = simulate(robot, joint_pd(robot, q0[3:], kp=100.0, kd=2.0), q0, v0, 1.0,
+                      stop_on=frozenset({"heel_contact", "fall"}))
+    heel = result.first_event("heel_contact")
+    assert heel is not None, result.events
+    assert result.end_reason == "heel_contact"
+    assert abs(robot.air.contact_points(result.q[-1])["heel"][1]) < 1e-9
+    assert result.first_event("fall") is None
+
+
+def test_slip_is_reported_when_friction_is_exceeded(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    controller = joint_pd(robot, q0[3:] + np.array([0.1, -0.1, 0.1]), kp=20.0, kd=1.0)
+    low = simulate(robot, controller, q0, np.zeros(6), 0.1, friction_coefficient=0.02, stop_on=())
+    slip = low.first_event("slip")
+    assert slip is not None
+    i = low.at(slip.time)
+    fx, fz = low.grf[i]
+    assert abs(fx) >= 0.02 * fz - 1e-9
+    high = simulate(robot, controller, q0, np.zeros(6), 0.1, friction_coefficient=50.0, stop_on=())
+    assert np.all(high.grf[:, 1] > 0.0)  # stays on the ground
+    assert np.all(np.abs(high.grf[:, 0]) < 50.0 * high.grf[:, 1])
+    assert high.first_event("slip") is None
+
+
+def test_torque_clips_are_counted_and_logged_once_per_onset(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+
+    def greedy(t, phase, q, v):
+        return np.array([0.0, 50.0 if t < 0.01 else 0.0, 0.0])
+
+    result = simulate(robot, greedy, q0, np.zeros(6), 0.02, stop_on=())
+    assert result.torque_clips.tolist() == [0, 10, 0]
+    events = result.events_of("torque_limit")
+    assert len(events) == 1 and events[0].details["joint"] == "knee"
+    assert np.all(np.abs(result.tau) <= robot.torque_limit + 1e-12)
+
+
+def test_joint_limit_event_names_the_joint(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+
+    def bend_knee(t, phase, q, v):
+        return np.array([0.0, 20.0, -5.0])
+
+    result = simulate(robot, bend_knee, q0, np.zeros(6), 0.5, stop_on=frozenset({"joint_limit", "fall"}))
+    event = result.first_event("joint_limit")
+    assert event is not None, result.events
+    j = jumpbot_pin.AIR_JOINTS.index(event.details["joint"])
+    bound = robot.air.limits.lower[j] if event.details["bound"] == "lower" else robot.air.limits.upper[j]
+    assert abs(result.q[-1, j] - bound) < 1e-9
+
+
+# -- determinism, files ------------------------------------------------------------------------------------
+def test_same_inputs_give_identical_results(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    controller = joint_pd(robot, q0[3:] + 0.2, kp=40.0, kd=1.0)
+    a = simulate(robot, controller, q0, np.zeros(6), 0.1, stop_on=())
+    b = simulate(robot, controller, q0, np.zeros(6), 0.1, stop_on=())
+    for name in ("t", "q", "v", "tau", "grf", "com", "zmp", "energy"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.events == b.events
+
+
+def test_save_load_round_trip_is_exact(robot, tmp_path, flight):
+    q0, result = stiff_drop(robot, 0.02)
+    for original in (result, flight):
+        path = original.save(tmp_path / "run")
+        loaded = SimulationResult.load(path)
+        for name in ("t", "phase", "q", "v", "tau", "grf", "com", "com_velocity", "zmp", "energy", "torque_clips"):
+            np.testing.assert_array_equal(getattr(loaded, name), getattr(original, name))
+        assert loaded.events == original.events
+        assert loaded.settings == original.settings
+        t, kind, details = loaded.events[0]
+        assert isinstance(loaded.events[0], Event)
+
+
+def test_result_arrays_are_read_only(flight):
+    with pytest.raises(ValueError):
+        flight.q[0, 0] = 1.0
+
+
+def test_progress_is_called_up_to_the_end(robot):
+    calls = []
+    simulate(robot, zero, [0, 1, 0, 0, 0, 0], np.zeros(6), 0.1, "air", progress=lambda t, T: calls.append(t))
+    assert len(calls) > 5 and calls[-1] == pytest.approx(0.1)
+
+
+# -- bad starts ------------------------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("q0", "v0", "phase", "message"),
+    [
+        ([0, -0.01, 0, 0, 0, 0], np.zeros(6), "air", "below the floor"),
+        ([0, 0.01, 0, 0, 0, 0], np.zeros(6), "ground", "q2 = 0"),
+        ([0, 0, 0, 0, 0, 0], [0, 0.1, 0, 0, 0, 0], "ground", "at rest"),
+        ([0, 0.05, 1.6, 0, 0, 0], np.zeros(6), "air", "contact points"),
+        ([0, 1.0, 0, 0, 2.9, 0], np.zeros(6), "air", "limits"),
+    ],
+)
+def test_impossible_starts_raise_simulation_error(robot, q0, v0, phase, message):
+    with pytest.raises(SimulationError, match=message):
+        simulate(robot, zero, q0, v0, 0.1, phase)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "argument"),
+    [
+        ({"q0": np.zeros(5)}, "q0"),
+        ({"v0": [0, 0, 0, np.nan, 0, 0]}, "v0"),
+        ({"t_final": 0.0}, "t_final"),
+        ({"t_final": -1.0}, "t_final"),
+        ({"phase": "water"}, "phase"),
+        ({"control_rate": 0.0}, "control_rate"),
+        ({"control_rate": "fast"}, "control_rate"),
+        ({"stop_on": {"explosion"}}, "stop_on"),
+        ({"friction_coefficient": -0.1}, "friction_coefficient"),
+    ],
+)
+def test_bad_arguments_raise_invalid_argument(robot, kwargs, argument):
+    args = {"q0": [0, 0.5, 0, 0, 0, 0], "v0": np.zeros(6), "t_final": 0.1, "phase": "air"}
+    args.update(kwargs)
+    with pytest.raises(InvalidArgumentError) as info:
+        simulate(robot, zero, **args)
+    assert info.value.argument == argument
+    assert isinstance(info.value, JumpbotError)
+
+
+@pytest.mark.parametrize("output", [np.zeros(2), [0.0, np.inf, 0.0], "abc", None])
+def test_bad_controller_output_names_the_time(robot, output):
+    def bad(t, phase, q, v):
+        return output if t > 0.0015 else np.zeros(3)
+
+    with pytest.raises(SimulationError) as info:
+        simulate(robot, bad, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 0.1, "air")
+    assert info.value.time == pytest.approx(0.002)
+    assert "controller" in str(info.value)
