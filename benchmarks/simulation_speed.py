@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from collections import Counter
 
 import numpy as np
 import pinocchio as pin
@@ -37,7 +38,7 @@ def balanced_pose(robot, joints) -> np.ndarray:
     return np.r_[0.0, 0.0, q3, joints]
 
 
-def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 400.0, kd: float = 20.0):
+def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 60.0, kd: float = 1.5):
     """Joint PD with gravity compensation towards ``crouch``, then towards ``stretch`` from ``t_push`` on."""
     crouch = np.asarray(crouch, dtype=float)
     stretch = np.asarray(stretch, dtype=float)
@@ -77,7 +78,7 @@ def main(quick: bool = False) -> None:
     crouch = np.array([-0.9, 1.6, -0.9])
     stretch = np.array([0.2, 0.05, -0.1])
     q_stand = balanced_pose(robot, crouch)
-    controller = push_off_controller(robot, crouch, stretch, t_push=1.0)
+    controller = push_off_controller(robot, crouch, stretch, t_push=0.3)
     t_run = 1.5
 
     q_fly = np.array([0.0, 1.0, 0.3, -0.4, 0.6, -0.3])
@@ -106,8 +107,9 @@ def main(quick: bool = False) -> None:
     print(f"jumpbot-pin {jumpbot_pin.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}, "
           f"Python {platform.python_version()}")
     run = results["ground/air PD run"]
-    print(f"PD run: phases {[(p, round(a, 4), round(b, 4)) for p, a, b in run.phase_intervals()]}, "
-          f"{len(run.t)} rows, events {[e.kind for e in run.events]}")
+    kinds = Counter(e.kind for e in run.events)
+    print(f"PD run: {len(run.phase_intervals())} phases, first lift-off at {run.first_event('liftoff').time:.4f} s, "
+          f"{len(run.t)} rows, events {dict(kinds)}")
     print(f"{'case':34s} {'sim time/s':>10s} {'wall/ms':>9s} {'real-time x':>12s}")
     for name, (sim_time, wall) in timings.items():
         print(f"{name:34s} {sim_time:10.2f} {wall * 1e3:9.1f} {sim_time / wall:12.1f}")

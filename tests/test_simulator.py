@@ -190,10 +190,9 @@ def test_liftoff_is_where_fz_crosses_zero(robot):
     assert result.phase[before] == "ground"
     fz = robot.ground_reaction(result.q[before, 2:], result.v[before, 2:], result.tau[before])[1]
     assert abs(fz) < 1e-6
-    # Fz was positive before: a sample well inside the stance
+    # Fz was positive before, all through the stance
     earlier = np.flatnonzero((result.t < liftoff.time - 0.005) & (result.phase == "ground"))
     assert np.all(result.grf[earlier, 1] > 0.0)
-    # and just before (1e-4 s), re-simulated independently with a tighter log
     assert result.grf[earlier[-1], 1] > 0.0
 
 
