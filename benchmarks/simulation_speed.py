@@ -2,7 +2,8 @@
 
     .venv/bin/python -m benchmarks.simulation_speed [--quick]
 
-Rows: (a) a passive flight, (b) a 1.5 s ground run under a joint PD controller at 1 kHz that ends in a push-off
+Rows: (a) a passive flight, (b) a 1.5 s ground run under a joint PD controller at 1 kHz that ends in a
+push-off
 and a flight, and the bare loop (pin.aba on the 4-DOF ground model + classical RK4, 1 ms step, zero torque,
 no events, no log) over the same 1.5 s. The ratio bare / simulator is the simulator's overhead.
 """
@@ -54,7 +55,7 @@ def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 60.0,
 
 
 def bare_loop(robot, y0: np.ndarray, t_final: float, h: float = 1e-3) -> np.ndarray:
-    """Classical RK4 on the ground model with pin.aba, fixed step h, zero torque: the floor of any simulator."""
+    """Classical RK4 on the ground model with pin.aba, fixed step h, zero torque: a simulator's floor."""
     model = robot.ground.model
     data = model.createData()
     tau = np.zeros(4)
@@ -104,12 +105,17 @@ def main(quick: bool = False) -> None:
             _best_time(lambda: bare_loop(robot, np.r_[q_stand[2:], np.zeros(4)], t_run), repeats),
         ),
     }
-    print(f"jumpbot-pin {jumpbot_pin.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}, "
-          f"Python {platform.python_version()}")
+    print(
+        f"jumpbot-pin {jumpbot_pin.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}, "
+        f"Python {platform.python_version()}"
+    )
     run = results["ground/air PD run"]
     kinds = Counter(e.kind for e in run.events)
-    print(f"PD run: {len(run.phase_intervals())} phases, first lift-off at {run.first_event('liftoff').time:.4f} s, "
-          f"{len(run.t)} rows, events {dict(kinds)}")
+    print(
+        f"PD run: {len(run.phase_intervals())} phases, "
+        f"first lift-off at {run.first_event('liftoff').time:.4f} s, "
+        f"{len(run.t)} rows, events {dict(kinds)}"
+    )
     print(f"{'case':34s} {'sim time/s':>10s} {'wall/ms':>9s} {'real-time x':>12s}")
     for name, (sim_time, wall) in timings.items():
         print(f"{name:34s} {sim_time:10.2f} {wall * 1e3:9.1f} {sim_time / wall:12.1f}")

@@ -48,7 +48,7 @@ def flight(robot):
     return simulate(robot, zero, q0, v0, 1.0, "air", stop_on=(), control_rate=None, log_rate=200.0)
 
 
-# -- passive flight -------------------------------------------------------------------------------------
+# -- passive flight ------------------------------------------------------------------------------
 def test_flight_cog_follows_the_parabola_of_its_take_off_state(flight):
     assert set(flight.phase) == {"air"}
     assert not flight.events_of("touchdown") and flight.end_reason == "t_final"
@@ -64,27 +64,37 @@ def test_flight_cog_follows_the_parabola_of_its_take_off_state(flight):
 def test_flight_conserves_energy_and_angular_momentum(robot, flight):
     drift = np.abs(flight.energy - flight.energy[0]).max() / abs(flight.energy[0])
     assert drift < 1e-8, drift
-    momentum = np.array([robot.air.centroidal_angular_momentum(q, v) for q, v in zip(flight.q, flight.v)])
+    momentum = np.array(
+        [robot.air.centroidal_angular_momentum(q, v) for q, v in zip(flight.q, flight.v, strict=True)]
+    )
     assert np.abs(momentum - momentum[0]).max() < 1e-9 * max(1.0, abs(momentum[0]))
     # the joints did move: the test is not about a frozen robot
     assert np.ptp(flight.q[:, 4]) > 0.1
 
 
 def test_flight_energy_is_the_models_energy(robot, flight):
-    expected = [robot.air.energy(q, v) for q, v in zip(flight.q[::20], flight.v[::20])]
+    expected = [robot.air.energy(q, v) for q, v in zip(flight.q[::20], flight.v[::20], strict=True)]
     np.testing.assert_allclose(flight.energy[::20], expected, rtol=1e-12)
     coms = np.array([robot.air.com(q) for q in flight.q[::20]])
     np.testing.assert_allclose(flight.com[::20], coms, atol=1e-14)
 
 
-# -- rigid drop and impact ----------------------------------------------------------------------------------
+# -- rigid drop and impact -----------------------------------------------------------------------
 def stiff_drop(robot, height, joints=(-0.5, 0.9, -0.4), **kwargs):
     q_pose = balanced(robot, joints)
     q0 = q_pose + np.array([0.0, height, 0.0, 0.0, 0.0, 0.0])
     # a stiff PD: with no initial motion the joints stay put and nothing rotates in free fall
     controller = joint_pd(robot, q_pose[3:], kp=50.0, kd=1.0, gravity=False)
-    return q0, simulate(robot, controller, q0, np.zeros(6), 2 * math.sqrt(2 * height / G) + 0.01, "air",
-                        stop_on=frozenset({"touchdown"}), **kwargs)
+    return q0, simulate(
+        robot,
+        controller,
+        q0,
+        np.zeros(6),
+        2 * math.sqrt(2 * height / G) + 0.01,
+        "air",
+        stop_on=frozenset({"touchdown"}),
+        **kwargs,
+    )
 
 
 def test_rigid_drop_touches_down_at_the_free_fall_time(robot):
@@ -132,7 +142,7 @@ def test_touchdown_then_ground_phase_keeps_the_tip_and_loses_energy(robot):
     assert np.all(result.v[ground, :2] == 0.0)
 
 
-# -- ground reaction and ZMP ----------------------------------------------------------------------------------
+# -- ground reaction and ZMP ---------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def stance(robot):
     q0 = balanced(robot, (-0.7, 1.2, -0.6))
@@ -166,7 +176,7 @@ def test_ground_rows_satisfy_newton_with_the_grf(robot, stance):
     np.testing.assert_allclose(acc, expected, atol=0.05 * np.abs(expected).max())
 
 
-# -- lift-off ---------------------------------------------------------------------------------------------------
+# -- lift-off ------------------------------------------------------------------------------------
 def test_liftoff_is_where_fz_crosses_zero(robot):
     q0 = balanced(robot, (-0.9, 1.6, -0.9))
     crouch = q0[3:]
@@ -196,7 +206,7 @@ def test_liftoff_is_where_fz_crosses_zero(robot):
     assert result.grf[earlier[-1], 1] > 0.0
 
 
-# -- falls, heel, slip, limits, torque clips ---------------------------------------------------------------
+# -- falls, heel, slip, limits, torque clips -----------------------------------------------------
 def test_pushed_robot_falls_and_names_the_point(robot):
     q0 = balanced(robot, (-0.3, 0.5, -0.2))
     v0 = np.array([0.0, 0.0, 3.0, 0.0, 0.0, 0.0])  # a shove backwards about the tip
@@ -212,8 +222,14 @@ def test_pushed_robot_falls_and_names_the_point(robot):
 def test_heel_touching_down_is_heel_contact_not_a_fall(robot):
     q0 = balanced(robot, (-0.7, 1.2, -0.6))
     v0 = np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.0])
-    result = simulate(robot, joint_pd(robot, q0[3:], kp=100.0, kd=2.0), q0, v0, 1.0,
-                      stop_on=frozenset({"heel_contact", "fall"}))
+    result = simulate(
+        robot,
+        joint_pd(robot, q0[3:], kp=100.0, kd=2.0),
+        q0,
+        v0,
+        1.0,
+        stop_on=frozenset({"heel_contact", "fall"}),
+    )
     heel = result.first_event("heel_contact")
     assert heel is not None, result.events
     assert result.end_reason == "heel_contact"
@@ -263,7 +279,7 @@ def test_joint_limit_event_names_the_joint(robot):
     assert abs(result.q[-1, j] - bound) < 1e-9
 
 
-# -- determinism, files ------------------------------------------------------------------------------------
+# -- determinism, files --------------------------------------------------------------------------
 def test_same_inputs_give_identical_results(robot):
     q0 = balanced(robot, (-0.7, 1.2, -0.6))
     controller = joint_pd(robot, q0[3:] + 0.2, kp=40.0, kd=1.0)
@@ -279,7 +295,19 @@ def test_save_load_round_trip_is_exact(robot, tmp_path, flight):
     for original in (result, flight):
         path = original.save(tmp_path / "run")
         loaded = SimulationResult.load(path)
-        for name in ("t", "phase", "q", "v", "tau", "grf", "com", "com_velocity", "zmp", "energy", "torque_clips"):
+        for name in (
+            "t",
+            "phase",
+            "q",
+            "v",
+            "tau",
+            "grf",
+            "com",
+            "com_velocity",
+            "zmp",
+            "energy",
+            "torque_clips",
+        ):
             np.testing.assert_array_equal(getattr(loaded, name), getattr(original, name))
         assert loaded.events == original.events
         assert loaded.settings == original.settings
@@ -298,7 +326,7 @@ def test_progress_is_called_up_to_the_end(robot):
     assert len(calls) > 5 and calls[-1] == pytest.approx(0.1)
 
 
-# -- bad starts ------------------------------------------------------------------------------------------------
+# -- bad starts ----------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     ("q0", "v0", "phase", "message"),
     [

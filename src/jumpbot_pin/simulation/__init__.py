@@ -1,7 +1,7 @@
 """Hybrid ground/air simulation of the jumping robot (paper, Section 3.1.2): the simulator, its log, events.
 
-    result = simulate(robot, controller, q0, v0, t_final)
-    result.t, result.q, result.grf, result.zmp, result.events
+result = simulate(robot, controller, q0, v0, t_final)
+result.t, result.q, result.grf, result.zmp, result.events
 """
 
 from .hybrid import Controller, simulate

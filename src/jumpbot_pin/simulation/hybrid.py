@@ -11,7 +11,7 @@ Switches (states continuous unless stated):
 
     ground → air   when Fz stops being positive (located as the root of Fz(t)); v1 = v2 = 0 at the switch.
     air → ground   when the foot tip reaches z = 0 moving down: the velocities jump through the plastic
-                   impact of Eq. (2), Δq̇ = H⁻¹Sᵀ(SH⁻¹Sᵀ)⁻¹Δv, after which the tip is at rest. If Fz right after the
+                   impact of Eq. (2), Δq̇ = H⁻¹Sᵀ(SH⁻¹Sᵀ)⁻¹Δv; the tip is then at rest. If Fz right after the
                    impact is not positive the robot leaves again at once (a "touchdown" and an immediate
                    "liftoff" at the same time); the next touchdown is only looked for once the tip has been
                    above the floor again, so the same contact is never detected twice.
@@ -141,7 +141,7 @@ class _Hybrid:
         self.slip_latched = False
         self.active = np.zeros(_N_COMMON + 2, dtype=bool)
 
-    # -- equations of motion (Eq. 1) ----------------------------------------------------------------------
+    # -- equations of motion (Eq. 1) --------------------------------------------------------------
     def _rhs_ground_held(self, t: float, y: np.ndarray) -> np.ndarray:
         return np.concatenate((y[4:], pin.aba(self.mg, self.dg, y[:4], y[4:], self.tau_ground)))
 
@@ -157,7 +157,7 @@ class _Hybrid:
         self._apply(self._command(t, "air", y[:6].copy(), y[6:].copy()))
         return self._rhs_air_held(t, y)
 
-    # -- controller ---------------------------------------------------------------------------------------
+    # -- controller -------------------------------------------------------------------------------
     def _air_state(self, phase: str, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh air-coordinate (q (6,), v (6,)) of a phase state."""
         if phase == "ground":
@@ -170,7 +170,9 @@ class _Hybrid:
         try:
             raw = np.array(out, dtype=np.float64)
         except (TypeError, ValueError) as exc:
-            raise SimulationError(f"the controller's output is not a vector of 3 numbers ({exc})", t) from None
+            raise SimulationError(
+                f"the controller's output is not a vector of 3 numbers ({exc})", t
+            ) from None
         if raw.shape != (3,):
             raise SimulationError(f"the controller returned an array of shape {raw.shape}, expected (3,)", t)
         a, b, c = raw.tolist()
@@ -220,7 +222,7 @@ class _Hybrid:
                 return
         self.clipping = over
 
-    # -- guards -------------------------------------------------------------------------------------------
+    # -- guards -----------------------------------------------------------------------------------
     def _reaction(self, y: np.ndarray, dy: np.ndarray) -> tuple[float, float]:
         """(Fx, Fz) of a ground state y (8,) with ẏ = dy: first rows of RNEA on the air model, N."""
         q6, v6, a6 = self.q6, self.v6, self.a6
@@ -251,7 +253,7 @@ class _Hybrid:
             out[_SLIP] = self.mu * fz - abs(fx)
         return out
 
-    # -- log ------------------------------------------------------------------------------------------------
+    # -- log --------------------------------------------------------------------------------------
     def _log_row(self, t: float, phase: str, y: np.ndarray) -> None:
         q6, v6 = self._air_state(phase, y)
         self.rows_t.append(t)
@@ -263,9 +265,9 @@ class _Hybrid:
     def _log_event(self, t: float, kind: str, details: dict) -> None:
         self.events.append(Event(float(t), kind, details))
 
-    # -- phases ---------------------------------------------------------------------------------------------
+    # -- phases -----------------------------------------------------------------------------------
     def _free_tip_lift(self, y: np.ndarray) -> float:
-        """Vertical acceleration the foot tip of a ground state y (8,) would have if released (air ABA), m/s²."""
+        """Vertical acceleration of the foot tip of a ground state y (8,) if released (air ABA), m/s²."""
         q6 = np.concatenate((self.pivot, y[:4]))
         v6 = np.concatenate((np.zeros(2), y[4:]))
         return float(pin.aba(self.ma, self.da, q6, v6, self.tau_air)[1])
@@ -306,8 +308,10 @@ class _Hybrid:
         self.k1 = k1
         return y
 
-    # -- events -----------------------------------------------------------------------------------------------
-    def _fire(self, t: float, y: np.ndarray, dy: np.ndarray, onsets: list[int], *, at_sample: bool) -> np.ndarray:
+    # -- events -----------------------------------------------------------------------------------
+    def _fire(
+        self, t: float, y: np.ndarray, dy: np.ndarray, onsets: list[int], *, at_sample: bool
+    ) -> np.ndarray:
         """Log the events of guards ``onsets`` (and "touchdown" as index −1) at (t, y); apply transitions."""
         phase = self.phase
         stop = None
@@ -330,7 +334,12 @@ class _Hybrid:
                 q6 = self._air_state(phase, y)[0]
                 limit = self.lower[j] if bound == "lower" else self.upper[j]
                 kind = "joint_limit"
-                details = {"joint": AIR_JOINTS[j], "bound": bound, "limit": float(limit), "value": float(q6[j])}
+                details = {
+                    "joint": AIR_JOINTS[j],
+                    "bound": bound,
+                    "limit": float(limit),
+                    "value": float(q6[j]),
+                }
             elif i == _LIFTOFF:
                 transition = "liftoff"
                 continue
@@ -446,8 +455,10 @@ class _Hybrid:
         first = min(theta for theta, _ in roots)
         return first, [i for theta, i in roots if (theta - first) * h <= _SAME_TIME]
 
-    # -- main loop -------------------------------------------------------------------------------------------
-    def run(self, phase: str, q0: np.ndarray, v0: np.ndarray, t_final: float, settings: dict) -> SimulationResult:
+    # -- main loop --------------------------------------------------------------------------------
+    def run(
+        self, phase: str, q0: np.ndarray, v0: np.ndarray, t_final: float, settings: dict
+    ) -> SimulationResult:
         t = 0.0
         n_samples = 0
         next_sample = 0.0
@@ -527,7 +538,9 @@ class _Hybrid:
                         raise SimulationError("the state became non-finite (unbounded acceleration)", t)
                     h = stepper.new_step_size(hs, err, after_reject=True)
                     if h < _H_MIN:
-                        raise SimulationError(f"step size fell below {_H_MIN:g} s; the dynamics are too stiff", t)
+                        raise SimulationError(
+                            f"step size fell below {_H_MIN:g} s; the dynamics are too stiff", t
+                        )
                 h_next = stepper.new_step_size(hs, err, after_reject=False)
                 h = max(h, h_next) if t1 == t_stop else h_next
                 k7 = stepper.k[6].copy()
@@ -587,7 +600,7 @@ class _Hybrid:
             self.progress(t, t_final)
         return self._result(settings)
 
-    # -- derived quantities ---------------------------------------------------------------------------------
+    # -- derived quantities -----------------------------------------------------------------------
     def _result(self, settings: dict) -> SimulationResult:
         """Assemble the log and compute GRF, COG, its velocity, ZMP and energy for every row."""
         n = len(self.rows_t)
@@ -648,9 +661,13 @@ def _check_start(robot: Jumpbot, phase: str, q0: np.ndarray, v0: np.ndarray) -> 
         raise SimulationError(f"the foot tip starts below the floor (q2 = {q0[1]:.6g} m)")
     if phase == "ground":
         if q0[1] != 0.0:
-            raise SimulationError(f"a ground start needs the foot tip on the floor, q2 = 0 (got {q0[1]:.6g} m)")
+            raise SimulationError(
+                f"a ground start needs the foot tip on the floor, q2 = 0 (got {q0[1]:.6g} m)"
+            )
         if v0[0] != 0.0 or v0[1] != 0.0:
-            raise SimulationError(f"a ground start needs the foot tip at rest, v1 = v2 = 0 (got {v0[:2].tolist()})")
+            raise SimulationError(
+                f"a ground start needs the foot tip at rest, v1 = v2 = 0 (got {v0[:2].tolist()})"
+            )
     points = robot.air.contact_points(q0)
     below = {name: float(p[1]) for name, p in points.items() if name != "foot_tip" and p[1] < 0.0}
     if below:
@@ -685,7 +702,8 @@ def simulate(
             q (6,) and rates v (6,) (on the ground q1, q2 = the pinned tip, v1 = v2 = 0; read-only to the
             controller in spirit: they are fresh copies) → motor torques (3,) N m (ankle, knee, hip),
             clipped to ± ``robot.torque_limit``.
-        q0, v0: (6,) initial air coordinates and rates (m, rad; m/s, rad/s).
+        q0: (6,) initial air coordinates (m, rad).
+        v0: (6,) initial rates (m/s, rad/s).
         t_final: end time, s (> 0).
         phase: "ground" (then q2 = 0 and v1 = v2 = 0 are required) or "air".
         control_rate: controller sampling rate, Hz, zero-order hold; None evaluates the controller at every
@@ -694,7 +712,8 @@ def simulate(
             row at every sample).
         friction_coefficient: μ ≥ 0 of the slip check |Fx| > μ Fz.
         stop_on: event kinds that end the run once logged (default {"fall"}); others are only logged.
-        rtol, atol: error tolerances of the integrator, relative and absolute (on m, rad, m/s, rad/s).
+        rtol: relative error tolerance of the integrator.
+        atol: absolute error tolerance of the integrator (on m, rad, m/s, rad/s).
         progress: optional ``progress(t, t_final)``, called about every 1 % of the run and at the end.
 
     Returns:
@@ -710,7 +729,9 @@ def simulate(
     if not isinstance(robot, Jumpbot):
         raise InvalidArgumentError("robot", "expected a Jumpbot (jumpbot_pin.load())", robot)
     if not callable(controller):
-        raise InvalidArgumentError("controller", "expected a callable controller(t, phase, q, v) -> tau", controller)
+        raise InvalidArgumentError(
+            "controller", "expected a callable controller(t, phase, q, v) -> tau", controller
+        )
     q0 = as_vector(q0, 6, "q0").copy()
     v0 = as_vector(v0, 6, "v0").copy()
     t_final = as_positive(t_final, "t_final")
@@ -730,7 +751,9 @@ def simulate(
         raise InvalidArgumentError("stop_on", "expected a collection of event kinds", stop_on) from None
     unknown = stop_on - _STOPPABLE
     if unknown:
-        raise InvalidArgumentError("stop_on", f"unknown event kinds {sorted(unknown)}; use {sorted(_STOPPABLE)}", stop_on)
+        raise InvalidArgumentError(
+            "stop_on", f"unknown event kinds {sorted(unknown)}; use {sorted(_STOPPABLE)}", stop_on
+        )
     if progress is not None and not callable(progress):
         raise InvalidArgumentError("progress", "expected a callable progress(t, t_final) or None", progress)
     _check_start(robot, phase, q0, v0)

@@ -16,9 +16,8 @@ Reference: J. R. Dormand, P. J. Prince, "A family of embedded Runge–Kutta form
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import math
+from collections.abc import Callable
 
 import numpy as np
 

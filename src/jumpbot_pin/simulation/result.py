@@ -63,7 +63,7 @@ class SimulationResult:
     Attributes:
         t: (N,) time, s, non-decreasing.
         phase: (N,) "ground" or "air".
-        q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad). On the ground q1, q2 = the pinned tip.
+        q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad); on the ground q1, q2 = the pinned tip.
         v: (N, 6) their rates (m/s, rad/s); v1 = v2 = 0 on the ground.
         tau: (N, 3) motor torques applied from that instant on (after clipping), N m.
         grf: (N, 2) force of the floor on the foot tip (Fx, Fz), N; zeros in the air.
@@ -99,11 +99,13 @@ class SimulationResult:
         for name in self._ARRAYS:
             getattr(self, name).setflags(write=False)
 
-    # -- events ----------------------------------------------------------------------------------------
+    # -- events -----------------------------------------------------------------------------------
     def events_of(self, kind: str) -> list[Event]:
         """All events of one kind, in time order."""
         if kind not in EVENT_KINDS:
-            raise InvalidArgumentError("kind", f"unknown event kind; expected one of {sorted(EVENT_KINDS)}", kind)
+            raise InvalidArgumentError(
+                "kind", f"unknown event kind; expected one of {sorted(EVENT_KINDS)}", kind
+            )
         return [event for event in self.events if event.kind == kind]
 
     def first_event(self, kind: str) -> Event | None:
@@ -116,7 +118,7 @@ class SimulationResult:
         """Why the run ended: "t_final" or the kind of the event that stopped it."""
         return self.events[-1].details["reason"]
 
-    # -- phases ----------------------------------------------------------------------------------------
+    # -- phases -----------------------------------------------------------------------------------
     def phase_intervals(self) -> list[tuple[str, float, float]]:
         """The phases in order, as (phase, t_start, t_end), s. Zero-length phases are left out."""
         intervals: list[tuple[str, float, float]] = []
@@ -145,7 +147,7 @@ class SimulationResult:
         """Index of the last row logged at or before ``time`` (s)."""
         return int(np.searchsorted(self.t, time, side="right") - 1)
 
-    # -- files -----------------------------------------------------------------------------------------
+    # -- files ------------------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Write the result to an ``.npz`` file (arrays as they are; events and settings as JSON); lossless.
 
@@ -184,5 +186,6 @@ class SimulationResult:
 
     def __repr__(self) -> str:
         kinds = [e.kind for e in self.events]
-        return f"SimulationResult({len(self.t)} rows, t = {self.t[0]:.3f} … {self.t[-1]:.3f} s, events={kinds})"
-
+        return (
+            f"SimulationResult({len(self.t)} rows, t = {self.t[0]:.3f} … {self.t[-1]:.3f} s, events={kinds})"
+        )
