@@ -63,7 +63,7 @@ class SimulationResult:
     Attributes:
         t: (N,) time, s, non-decreasing.
         phase: (N,) "ground" or "air".
-        q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad); on the ground q1, q2 = the pinned tip.
+        q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad); on the ground q1, q2: the tip.
         v: (N, 6) their rates (m/s, rad/s); v1 = v2 = 0 on the ground.
         tau: (N, 3) motor torques applied from that instant on (after clipping), N m.
         grf: (N, 2) force of the floor on the foot tip (Fx, Fz), N; zeros in the air.
