@@ -27,6 +27,7 @@ def test_default_jump_meets_its_targets(default_jump):
     assert s["com_drift_x_m"] < 0.01
     assert s["landed"] and not s["fell"]
     assert s["push_off_tracking_error_rad"]["max"] < 0.01
+    assert not default_jump.result.events_of("slip")
 
 
 def test_flight_follows_a_parabola_and_apex_matches_takeoff_velocity(default_jump):

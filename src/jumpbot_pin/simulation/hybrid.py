@@ -25,7 +25,7 @@ re-arms when it is positive again:
 
     heel_contact  z of the heel                          fall        z of ankle, knee, hip points, trunk top
     joint_limit   q − lower, upper − q (URDF limits)     liftoff     Fz (ground)
-    slip          μ Fz − |Fx| (ground)                   touchdown   z of the foot tip (air)
+    slip          μ Fz − |Fx| while Fz ≥ F_min (ground)  touchdown   z of the foot tip (air)
 
 "torque_limit" is logged when a motor's command starts being clipped to ± ``robot.torque_limit``; every
 clip is counted. With a sampled controller the torque changes at the samples, so Fz and the friction margin
@@ -83,6 +83,7 @@ class _Hybrid:
         control_rate: float | None,
         log_rate: float,
         mu: float,
+        slip_min_load: float,
         stop_on: frozenset[str],
         rtol: float,
         atol: float,
@@ -93,6 +94,7 @@ class _Hybrid:
         self.zoh = control_rate is not None
         self.rate = control_rate if control_rate is not None else log_rate
         self.mu = mu
+        self.slip_min_load = slip_min_load
         self.stop_on = stop_on
         self.progress = progress
         self.ma = robot.air.model
@@ -222,6 +224,14 @@ class _Hybrid:
                 return
         self.clipping = over
 
+    def _slip_margin(self, fx: float, fz: float) -> float:
+        """max(μ Fz − |Fx|, F_min − Fz): negative only when the foot slips while carrying at least F_min.
+
+        Near lift-off Fz falls to zero and any tangential force makes |Fx| > μ Fz for an instant that carries
+        no load; slip is therefore reported only while Fz ≥ F_min (``slip_min_load``, N).
+        """
+        return max(self.mu * fz - abs(fx), self.slip_min_load - fz)
+
     # -- guards -----------------------------------------------------------------------------------
     def _reaction(self, y: np.ndarray, dy: np.ndarray) -> tuple[float, float]:
         """(Fx, Fz) of a ground state y (8,) with ẏ = dy: first rows of RNEA on the air model, N."""
@@ -250,7 +260,7 @@ class _Hybrid:
         if phase == "ground":
             fx, fz = self._reaction(y, dy)
             out[_LIFTOFF] = fz
-            out[_SLIP] = self.mu * fz - abs(fx)
+            out[_SLIP] = self._slip_margin(fx, fz)
         return out
 
     # -- log --------------------------------------------------------------------------------------
@@ -505,7 +515,7 @@ class _Hybrid:
                                 else:  # released, the tip would go into the floor: hold it there
                                     self.hold_ground = True
                                     self.active[_LIFTOFF] = True
-                            if self.mu * fz - abs(fx) <= 0.0 and not self.active[_SLIP]:
+                            if self._slip_margin(fx, fz) <= 0.0 and not self.active[_SLIP]:
                                 onsets.append(_SLIP)
                             if onsets:
                                 y = self._fire(t, y, k1, onsets, at_sample=True)
@@ -689,6 +699,7 @@ def simulate(
     control_rate: float | None = 1000.0,
     log_rate: float = 1000.0,
     friction_coefficient: float = 0.8,
+    slip_min_load: float | None = None,
     stop_on: Iterable[str] = frozenset({"fall"}),
     rtol: float = 1e-9,
     atol: float = 1e-11,
@@ -711,6 +722,8 @@ def simulate(
         log_rate: rows per second when ``control_rate`` is None, Hz (with a sampled controller the log has a
             row at every sample).
         friction_coefficient: μ ≥ 0 of the slip check |Fx| > μ Fz.
+        slip_min_load: the slip check applies while Fz ≥ this load, N; default 2 % of the robot's weight
+            (at lift-off Fz passes through zero, where any |Fx| exceeds μ Fz without consequence).
         stop_on: event kinds that end the run once logged (default {"fall"}); others are only logged.
         rtol: relative error tolerance of the integrator.
         atol: absolute error tolerance of the integrator (on m, rad, m/s, rad/s).
@@ -741,6 +754,9 @@ def simulate(
         control_rate = as_positive(control_rate, "control_rate")
     log_rate = as_positive(log_rate, "log_rate")
     mu = as_positive(friction_coefficient, "friction_coefficient", allow_zero=True)
+    if slip_min_load is None:
+        slip_min_load = 0.02 * robot.air.total_mass * float(-robot.air.model.gravity.linear[2])
+    slip_min_load = as_positive(slip_min_load, "slip_min_load", allow_zero=True)
     rtol = as_positive(rtol, "rtol")
     atol = as_positive(atol, "atol")
     if isinstance(stop_on, str):
@@ -763,11 +779,12 @@ def simulate(
         "control_rate": control_rate,
         "log_rate": log_rate if control_rate is None else control_rate,
         "friction_coefficient": mu,
+        "slip_min_load": slip_min_load,
         "stop_on": sorted(stop_on),
         "rtol": rtol,
         "atol": atol,
         "q0": q0.tolist(),
         "v0": v0.tolist(),
     }
-    sim = _Hybrid(robot, controller, control_rate, log_rate, mu, stop_on, rtol, atol, progress)
+    sim = _Hybrid(robot, controller, control_rate, log_rate, mu, slip_min_load, stop_on, rtol, atol, progress)
     return sim.run(phase, q0, v0, t_final, settings)
