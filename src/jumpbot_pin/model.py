@@ -23,6 +23,7 @@ Which Pinocchio call gives what:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -51,6 +52,24 @@ class JointLimits:
     upper: np.ndarray
     velocity: np.ndarray
     effort: np.ndarray
+
+
+def _plain(a, b, c, shape: tuple[int]) -> bool:
+    """True when a, b and c are native float64 ndarrays of the given vector shape (no conversion needed)."""
+    return (
+        type(a) is np.ndarray
+        and type(b) is np.ndarray
+        and type(c) is np.ndarray
+        and a.dtype is _FLOAT64
+        and b.dtype is _FLOAT64
+        and c.dtype is _FLOAT64
+        and a.shape == shape
+        and b.shape == shape
+        and c.shape == shape
+    )
+
+
+_FLOAT64 = np.dtype(np.float64)
 
 
 class PlanarModel:
@@ -112,6 +131,8 @@ class PlanarModel:
         #: where B τ writes τ: a slice when the actuated coordinates are contiguous (cheaper), else indices
         self._act_index = slice(lo, lo + len(actuated)) if contiguous else self.actuated_indices
         self._n_act = len(actuated)
+        self._all_actuated = self._n_act == self.nv and contiguous and lo == 0
+        self._vector_shape = (self.nv,)
         self._frame_ids: dict[str, int] = {}
         for index, frame in enumerate(model.frames):
             self._frame_ids.setdefault(frame.name, index)
@@ -163,7 +184,13 @@ class PlanarModel:
     # -- Eq. (1) ------------------------------------------------------------------------------------------
     def mass_matrix(self, q) -> np.ndarray:
         """H(q) of Eq. (1): (nv, nv) symmetric positive definite inertia matrix, kg m² / kg m / kg."""
-        q = as_vector(q, self.nq, "q")
+        if not (
+            type(q) is np.ndarray
+            and q.dtype is _FLOAT64
+            and q.shape == self._vector_shape
+            and math.isfinite(sum(q.tolist()))
+        ):
+            q = as_vector(q, self.nq, "q")
         return pin.crba(self.model, self.data, q)
 
     def coriolis(self, q, v) -> np.ndarray:
@@ -185,6 +212,12 @@ class PlanarModel:
             v: (nv,) velocities.
             tau: (n_act,) motor torques in the order of ``actuated_joint_names``, N m.
         """
+        if self._all_actuated and _plain(q, v, tau, self._vector_shape):
+            # Fast path: native float64 vectors of the right shape; finiteness is checked on the result
+            # (NaN and inf propagate through ABA), and the full checks run only when it is not finite.
+            out = pin.aba(self.model, self.data, q, v, tau)
+            if math.isfinite(sum(out.tolist())):
+                return out
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         tau = as_vector(tau, self._n_act, "tau")
@@ -194,6 +227,10 @@ class PlanarModel:
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Generalized forces H q̈ + C + g needed for the acceleration ``a``, by RNEA; (nv,)."""
+        if _plain(q, v, a, self._vector_shape):
+            out = pin.rnea(self.model, self.data, q, v, a)  # fast path, as in forward_dynamics
+            if math.isfinite(sum(out.tolist())):
+                return out
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
