@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -137,3 +138,27 @@ def test_module_and_script_entry_points_run(tmp_path):
             assert proc.returncode == 2 and proc.stderr.strip()
         else:
             assert proc.returncode == 0, proc.stderr
+
+
+def test_jump_writes_a_self_contained_html_animation(tmp_path):
+    html = tmp_path / "anim" / "jump.html"
+    code = main(
+        [
+            "jump",
+            "--height",
+            "0.05",
+            "--t-final",
+            "0.6",
+            "--out",
+            str(tmp_path / "out"),
+            "--no-plots",
+            "--html",
+            str(html),
+            "--progress",
+            "off",
+        ]
+    )
+    assert code == 0
+    text = html.read_text(encoding="utf-8")
+    assert "<html" in text.lower() and len(text) > 100_000
+    assert not re.search(r"<script[^>]*\ssrc=", text, flags=re.I), "the page loads an external script"
