@@ -374,3 +374,13 @@ def test_bad_controller_output_names_the_time(robot, output):
         simulate(robot, bad, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 0.1, "air")
     assert info.value.time == pytest.approx(0.002)
     assert "controller" in str(info.value)
+
+
+def test_a_run_that_makes_no_progress_is_stopped_with_an_error(robot, monkeypatch):
+    """The step budget is a real guard: shrunk to nothing, an ordinary run must end in SimulationError."""
+    from jumpbot_pin.simulation import hybrid
+
+    monkeypatch.setattr(hybrid, "_MAX_STEPS_PER_SAMPLE", 1e-4)
+    q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
+    with pytest.raises(SimulationError, match="no progress"):
+        simulate(robot, lambda t, phase, q, v: np.zeros(3), q0, np.zeros(6), 1.0, phase="air")

@@ -147,12 +147,16 @@ class PartitionedComputedTorque:
 class JointPD:
     """Plain joint PD on the actuated joints, τ = Kp (q2d − q2) + Kd (q̇2d − q̇2): the baseline of Eq. (10).
 
+    Sampled at rate 1/Δt, the damping of a joint whose effective inertia is I stays stable only while
+    Kd Δt / I < 2; in the air the ankle drives only the light foot (I ≈ 1.2e-3 kg m²), so at 1 kHz keep
+    Kd below about 2.4 N m s/rad there (the default is 1.5); on the ground larger gains are fine.
+
     Args:
         reference: callable t → (q2d (3,), q̇2d (3,)), rad, rad/s.
         kp: N m/rad. kd: N m s/rad.
     """
 
-    def __init__(self, reference, kp: float = 150.0, kd: float = 6.0) -> None:
+    def __init__(self, reference, kp: float = 60.0, kd: float = 1.5) -> None:
         self.reference = reference
         self.kp = float(kp)
         self.kd = float(kd)

@@ -1,4 +1,4 @@
-"""Figures of a jump (matplotlib, no display needed): configurations (paper Fig. 9), COG (Fig. 10), signals.
+"""Figures of a jump: configurations (paper Fig. 9), COG (Fig. 10), signals (matplotlib, any backend).
 
 Each function takes plain results and returns a ``matplotlib.figure.Figure``; :func:`save_jump_figures`
 writes the three PNG files the command line produces.
@@ -8,13 +8,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg", force=False)
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .robot import ACTUATED_JOINTS, JUMPBOT_LINKS, Jumpbot  # noqa: E402
+from .robot import ACTUATED_JOINTS, JUMPBOT_LINKS, Jumpbot
 
 __all__ = ["LINK_COLOURS", "configuration_figure", "com_figure", "signals_figure", "save_jump_figures"]
 

@@ -62,6 +62,8 @@ _SLIP = _N_COMMON + 1  # ground guard index of μ Fz − |Fx|
 _H_MIN = 1e-13  # s; a smaller step means the integration has failed
 _SAME_TIME = 1e-12  # s; events this close are handled together
 _STOPPABLE = EVENT_KINDS - {"end"}
+_MAX_SAME_TIME_EVENTS = 50  # events in a row without time advancing: the contact model chatters
+_MAX_STEPS_PER_SAMPLE = 1000  # accepted steps per control (or log) period before the run is given up
 
 
 class _Stop(Exception):
@@ -485,6 +487,8 @@ class _Hybrid:
             self.stepper = self.steppers[phase]
             self.phase = phase
             self.stepper.rhs(0.0, y)
+        steps, max_steps = 0, int(_MAX_STEPS_PER_SAMPLE * (t_final * self.rate + 10))
+        same_time_events, last_event_time = 0, -1.0
         try:
             if not self.zoh:
                 self._account_clips(0.0, y)
@@ -551,6 +555,13 @@ class _Hybrid:
                         raise SimulationError(
                             f"step size fell below {_H_MIN:g} s; the dynamics are too stiff", t
                         )
+                steps += 1
+                if steps > max_steps:
+                    raise SimulationError(
+                        f"more than {max_steps} integration steps; the run makes no progress "
+                        f"(step {hs:.2e} s)",
+                        t,
+                    )
                 h_next = stepper.new_step_size(hs, err, after_reject=False)
                 h = max(h, h_next) if t1 == t_stop else h_next
                 k7 = stepper.k[6].copy()
@@ -586,6 +597,17 @@ class _Hybrid:
                     else:
                         t_event = t + theta * hs
                         y_event = stepper.solution(t, y, theta * hs, k1)
+                    if t_event - last_event_time <= _SAME_TIME:
+                        same_time_events += 1
+                        if same_time_events > _MAX_SAME_TIME_EVENTS:
+                            raise SimulationError(
+                                f"{same_time_events} events in a row without time advancing "
+                                "(the contact switches back and forth: "
+                                f"{[e.kind for e in self.events[-4:]]})",
+                                t_event,
+                            )
+                    else:
+                        same_time_events, last_event_time = 0, t_event
                     dy_event = stepper.rhs(t_event, y_event)
                     # guards that fired but were not the first are re-armed: they are re-checked from t_event
                     for i in onsets:
