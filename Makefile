@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 jump: $(STAMP)
-	$(BIN)/jumpbot jump --out out/jump
+	$(BIN)/jumpbot jump --out out/jump --html out/jump/jump.html
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
