@@ -91,11 +91,12 @@ def test_infeasible_height_is_refused_with_the_largest_feasible_value(robot):
     with pytest.raises(InfeasibleJumpError) as info:
         plan_push_off(robot, JumpTarget(height=0.30))
     best = info.value.largest_feasible
-    assert info.value.peak_torque > 20.0
+    usable = 20.0 - JumpTarget().torque_margin
+    assert info.value.peak_torque > usable
     assert best is not None and 0.05 < best < 0.30
-    assert np.max(plan_push_off(robot, JumpTarget(height=best)).peak_torque) <= 20.0
+    assert np.max(plan_push_off(robot, JumpTarget(height=best)).peak_torque) <= usable
     over = plan_push_off(robot, JumpTarget(height=best + 0.005), check_torque=False)
-    assert np.max(over.peak_torque) > 20.0
+    assert np.max(over.peak_torque) > usable
     assert "largest feasible" in str(info.value)
 
 

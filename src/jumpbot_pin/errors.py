@@ -58,16 +58,28 @@ class InfeasibleJumpError(JumpbotError):
         requested: the requested jump height in m.
         largest_feasible: the largest jump height in m found feasible with the same settings (None if none).
         peak_torque: the peak motor torque in N m the request would need.
+        limit: the motor torque limit, N m. margin: torque kept free for feedback, N m.
     """
 
-    def __init__(self, requested: float, largest_feasible: float | None, peak_torque: float, limit: float):
+    def __init__(
+        self,
+        requested: float,
+        largest_feasible: float | None,
+        peak_torque: float,
+        limit: float,
+        margin: float = 0.0,
+    ):
         self.requested = requested
         self.largest_feasible = largest_feasible
         self.peak_torque = peak_torque
         self.limit = limit
+        self.margin = margin
         best = "none" if largest_feasible is None else f"{largest_feasible:.3f} m"
+        allowed = f"the {limit:.1f} N m motor limit" + (
+            f" less {margin:.1f} N m kept for feedback" if margin else ""
+        )
         super().__init__(
-            f"a {requested:.3f} m jump needs {peak_torque:.1f} N m, above the {limit:.1f} N m motor limit; "
+            f"a {requested:.3f} m jump needs {peak_torque:.1f} N m, above {allowed}; "
             f"largest feasible height with these settings: {best}"
         )
 

@@ -124,6 +124,8 @@ class JumpTarget:
         crouch_foot_angle: q3 at the start, rad (foot raised on its tip: below 0.87 rad, the flat foot).
         crouch_trunk_angle, takeoff_trunk_angle: θ_trunk = q3+q4+q5+q6 at start and lift-off, rad.
         torque_limit: motor torque limit, N m (RE 40 stall 2.5 N m × gear 8).
+        torque_margin: torque the desired push-off must leave free for the feedback of Eq. (10), N m; a
+            push-off is feasible when its peak torque is at most torque_limit − torque_margin.
         step: integration step of the desired motion, s.
     """
 
@@ -135,6 +137,7 @@ class JumpTarget:
     crouch_trunk_angle: float = -0.45
     takeoff_trunk_angle: float = -0.15
     torque_limit: float = 20.0
+    torque_margin: float = 1.0
     step: float = 5e-4
 
     def __post_init__(self) -> None:
@@ -148,6 +151,10 @@ class JumpTarget:
             value = getattr(self, name)
             if not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise InvalidArgumentError(name, "expected a finite number (rad)", value)
+        if not (isinstance(self.torque_margin, (int, float)) and 0 <= self.torque_margin < self.torque_limit):
+            raise InvalidArgumentError(
+                "torque_margin", "expected a number in [0, torque_limit) N m", self.torque_margin
+            )
         if self.step > self.duration / 20:
             raise InvalidArgumentError("step", "must be at most 1/20 of the push-off duration", self.step)
 
@@ -159,6 +166,11 @@ class JumpTarget:
         v = math.sqrt(2.0 * 9.81 * height)
         a, b, c = 0.05 * 9.81, 0.4 * v, -rise / margin
         return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+    @property
+    def usable_torque(self) -> float:
+        """torque_limit − torque_margin, N m: the most the desired push-off may need."""
+        return self.torque_limit - self.torque_margin
 
     @property
     def duration(self) -> float:
@@ -327,9 +339,11 @@ def plan_push_off(robot: Jumpbot, target: JumpTarget, *, check_torque: bool = Tr
             speed above the motor limit, or its COG profile would unload the foot before T.
     """
     plan = _integrate(robot, target)
-    if check_torque and np.max(plan.peak_torque) > target.torque_limit:
+    if check_torque and np.max(plan.peak_torque) > target.usable_torque:
         best = largest_feasible_height(robot, target)
-        raise InfeasibleJumpError(target.height, best, float(np.max(plan.peak_torque)), target.torque_limit)
+        raise InfeasibleJumpError(
+            target.height, best, float(np.max(plan.peak_torque)), target.torque_limit, target.torque_margin
+        )
     return plan
 
 
@@ -345,7 +359,7 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
             plan = _integrate(robot, replace(target, height=height))
         except JumpPlanningError:
             return False
-        return bool(np.max(plan.peak_torque) <= target.torque_limit)
+        return bool(np.max(plan.peak_torque) <= target.usable_torque)
 
     low, high = 1e-3, float(target.height)
     if not feasible(low):
