@@ -22,6 +22,8 @@ from scipy.optimize import brentq
 import jumpbot_pin
 from jumpbot_pin.simulation import simulate
 
+from .control_loop import bare_loop
+
 
 def _best_time(run, repeats: int) -> float:
     best = float("inf")
@@ -54,25 +56,6 @@ def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 60.0,
     return controller
 
 
-def bare_loop(robot, y0: np.ndarray, t_final: float, h: float = 1e-3) -> np.ndarray:
-    """Classical RK4 on the ground model with pin.aba, fixed step h, zero torque: a simulator's floor."""
-    model = robot.ground.model
-    data = model.createData()
-    tau = np.zeros(4)
-
-    def f(y):
-        return np.concatenate((y[4:], pin.aba(model, data, y[:4], y[4:], tau)))
-
-    y = y0.copy()
-    for _ in range(round(t_final / h)):
-        k1 = f(y)
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        y = y + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-    return y
-
-
 def main(quick: bool = False) -> None:
     robot = jumpbot_pin.load()
     repeats = 1 if quick else 3
@@ -102,7 +85,9 @@ def main(quick: bool = False) -> None:
         ),
         "bare aba + RK4, 1 ms": (
             t_run,
-            _best_time(lambda: bare_loop(robot, np.r_[q_stand[2:], np.zeros(4)], t_run), repeats),
+            _best_time(
+                lambda: bare_loop(robot.ground.model, np.r_[q_stand[2:], np.zeros(4)], t_run), repeats
+            ),
         ),
     }
     print(

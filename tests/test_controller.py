@@ -45,3 +45,33 @@ def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_accel
         np.testing.assert_allclose(acc[passive:], a2c, rtol=1e-8, atol=1e-8)
         H_new, C_new, g_new = partition(H, C, g, passive)
         np.testing.assert_allclose(H_new @ acc[passive:] + C_new + g_new, tau, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"depth": -0.1},
+        {"min_duration": 0.0},
+        {"balance_poles": (-1.0, 2.0, -3.0)},
+        {"kp_height": float("nan")},
+        {"balance_poles": (-1.0, -2.0)},
+    ],
+)
+def test_bad_landing_settings_are_refused(settings):
+    from jumpbot_pin import InvalidArgumentError
+    from jumpbot_pin.controller import LandingSettings
+
+    with pytest.raises(InvalidArgumentError):
+        LandingSettings(**settings)
+
+
+def test_bad_gains_are_refused():
+    from jumpbot_pin import InvalidArgumentError
+    from jumpbot_pin.controller import JointPD
+
+    with pytest.raises(InvalidArgumentError):
+        TrackingGains(kp=-1.0)
+    with pytest.raises(InvalidArgumentError):
+        JointPD(lambda t: (np.zeros(3), np.zeros(3)), kp=float("inf"))
+    with pytest.raises(InvalidArgumentError):
+        JointPD("not callable")

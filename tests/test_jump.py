@@ -45,7 +45,11 @@ def test_flight_follows_a_parabola_and_apex_matches_takeoff_velocity(default_jum
     line = np.polyfit(t, x, 1)
     assert np.max(np.abs(x - np.polyval(line, t))) < 1e-7
     vz = s["takeoff_velocity_mps"]
-    assert s["jump_height_m"] == pytest.approx(vz**2 / (2 * G), rel=1e-4)
+    # Apex of the fitted parabola (independent of the summary's own apex formula) against v²/2g.
+    a2, a1, a0 = coefficients
+    apex = a0 - a1 * a1 / (4 * a2)
+    assert apex - s["liftoff_com_height_m"] == pytest.approx(vz**2 / (2 * G), rel=1e-5)
+    assert s["jump_height_m"] == pytest.approx(apex - s["liftoff_com_height_m"], rel=1e-6)
     # The COG height at touchdown is where the ballistic flight from lift-off puts it.
     tf = s["flight_time_s"]
     z_touchdown = (
@@ -56,12 +60,12 @@ def test_flight_follows_a_parabola_and_apex_matches_takeoff_velocity(default_jum
     assert z_touchdown == pytest.approx(s["liftoff_com_height_m"] + vz * tf - G / 2 * tf**2, abs=1e-6)
 
 
-def test_liftoff_happens_when_the_foot_unloads(default_jump):
+def test_liftoff_happens_when_the_foot_unloads(robot, default_jump):
     result, s = default_jump.result, default_jump.summary
     before = (result.t < s["liftoff_time_s"]) & (result.phase == "ground")
     assert np.all(result.grf[before, 1] > 0)
     k = np.flatnonzero(before)[-1]
-    assert result.grf[k, 1] < 0.05 * 4.426 * G  # nearly unloaded at the last ground row
+    assert result.grf[k, 1] < 0.05 * robot.mass * G  # nearly unloaded at the last ground row
 
 
 def test_partitioned_controller_tracks_better_than_a_plain_pd(robot):
@@ -87,3 +91,13 @@ def test_other_heights_land_and_stand(robot, height):
     assert abs(s["jump_height_m"] - height) < 0.005
     assert s["landed"] and not s["fell"]
     assert s["com_drift_x_m"] < 0.01
+
+
+def test_a_controller_drives_several_runs_in_turn(robot):
+    plan = plan_push_off(robot, JumpTarget(height=0.05))
+    controller = JumpController(robot, plan)
+    q0, v0 = controller.initial_state
+    first = simulate(robot, controller, q0, v0, 0.6)
+    second = simulate(robot, controller, q0, v0, 0.6)
+    np.testing.assert_array_equal(first.q, second.q)
+    assert [e.kind for e in first.events] == [e.kind for e in second.events]

@@ -429,3 +429,13 @@ def test_unknown_frame_raises(model):
     with pytest.raises(InvalidArgumentError) as info:
         model.frame_position("elbow", np.zeros(model.nq))
     assert "elbow" in str(info.value)
+
+
+def test_overflowing_inputs_raise_instead_of_returning_nan(robot):
+    from jumpbot_pin import InvalidArgumentError
+
+    q = np.array([0.0, 0.0, 0.4, -1.2, 2.0, -1.6])
+    with pytest.raises(InvalidArgumentError, match="overflow"):
+        robot.air.forward_dynamics(q, np.zeros(6), [1e308, 0.0, 0.0])
+    with pytest.raises(InvalidArgumentError, match="overflow"):
+        robot.air.inverse_dynamics(q, np.full(6, 1e200), np.zeros(6))

@@ -195,3 +195,12 @@ def test_air_state_from_ground_state():
     q, v = jumpbot_pin.Jumpbot.air_state([0.1, 0.2, 0.3, 0.4], [1, 2, 3, 4], pivot=(0.5, 0.0))
     np.testing.assert_array_equal(q, [0.5, 0.0, 0.1, 0.2, 0.3, 0.4])
     np.testing.assert_array_equal(v, [0.0, 0.0, 1, 2, 3, 4])
+
+
+def test_the_trunk_length_comes_from_the_trunk_top_frame_whatever_its_joint_is_called(tmp_path):
+    from jumpbot_pin import DEFAULT_URDF, load
+
+    text = DEFAULT_URDF.read_text().replace("trunk_top_fixed", "head_mount")
+    path = tmp_path / "renamed.urdf"
+    path.write_text(text)
+    assert load(path).link_lengths["trunk"] == pytest.approx(0.370)

@@ -384,3 +384,18 @@ def test_a_run_that_makes_no_progress_is_stopped_with_an_error(robot, monkeypatc
     q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
     with pytest.raises(SimulationError, match="no progress"):
         simulate(robot, lambda t, phase, q, v: np.zeros(3), q0, np.zeros(6), 1.0, phase="air")
+
+
+def test_result_leaves_the_callers_arrays_writable(robot):
+    q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
+    result = simulate(robot, lambda t, phase, q, v: np.zeros(3), q0, np.zeros(6), 0.01, phase="air")
+    t = np.array(result.t)
+    again = SimulationResult(**{**{f: getattr(result, f) for f in result.__dataclass_fields__}, "t": t})
+    assert t.flags.writeable and not again.t.flags.writeable
+
+
+@pytest.mark.parametrize("output", [["1", "2", "3"], [True, False, True], [1.0, 2.0]])
+def test_controller_output_must_be_three_real_numbers(robot, output):
+    q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
+    with pytest.raises(SimulationError):
+        simulate(robot, lambda t, phase, q, v: output, q0, np.zeros(6), 0.01, phase="air")

@@ -112,3 +112,26 @@ def test_too_long_a_push_off_for_the_rise_is_explained(robot):
     with pytest.raises(JumpPlanningError) as info:
         plan_push_off(robot, JumpTarget(height=0.10, push_off_duration=0.4))
     assert info.value.constraint == "profile"
+
+
+def test_numpy_scalars_are_accepted_and_booleans_refused():
+    assert JumpTarget(height=np.float32(0.1), rise=np.int64(1) * 0.12).height == pytest.approx(0.1)
+    with pytest.raises(InvalidArgumentError):
+        JumpTarget(height=True)
+
+
+def test_torque_limit_defaults_to_the_robots(robot):
+    plan = plan_push_off(robot, JumpTarget(height=0.05))
+    assert plan.target.torque_limit == float(np.min(robot.torque_limit))
+
+
+def test_speed_limited_heights_are_refused_with_the_largest_feasible_value(robot):
+    with pytest.raises(InfeasibleJumpError) as info:
+        plan_push_off(robot, JumpTarget(height=5.0))
+    assert info.value.reason is not None and "rad/s" in info.value.reason
+    assert info.value.largest_feasible is not None and info.value.largest_feasible < 0.3
+
+
+def test_quintic_refuses_a_zero_duration():
+    with pytest.raises(InvalidArgumentError):
+        Quintic.fit(0.0, (0, 0, 0), (1, 0, 0))

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InfeasibleJumpError, JumpbotError
+from .errors import InfeasibleJumpError, InvalidArgumentError, JumpbotError
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -35,15 +35,39 @@ def _positive(text: str) -> float:
     return value
 
 
+#: Highest controller rate accepted on the command line, Hz (the log has one row per sample).
+MAX_CONTROL_RATE = 20_000.0
+
+
 def _rate(text: str) -> float | None:
-    if text.lower() in ("none", "continuous", "0"):
+    if text.lower() in ("none", "continuous"):
         return None
-    return _positive(text)
+    value = _positive(text)
+    if value > MAX_CONTROL_RATE:
+        raise argparse.ArgumentTypeError(f"at most {MAX_CONTROL_RATE:.0f} Hz, got {text}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0:
+        raise argparse.ArgumentTypeError(f"expected a non-negative number, got {text}")
+    return value
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line: ``jumpbot jump: error: …`` (exit status 2)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``jumpbot`` command."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="jumpbot",
         description="Simulate, control and show the human-inspired planar jumping robot (Pinocchio).",
     )
@@ -70,7 +94,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=1000.0,
         help="controller rate in Hz, or 'none' for a continuous controller (default 1000)",
     )
-    jump.add_argument("--friction", type=_positive, default=0.8, help="friction coefficient at the tip")
+    jump.add_argument("--friction", type=_non_negative, default=0.8, help="friction coefficient at the tip")
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
@@ -108,6 +132,10 @@ def main(argv: list[str] | None = None) -> int:
     except InfeasibleJumpError as exc:
         print(f"jumpbot: infeasible jump: {exc}", file=sys.stderr)
         return 1
+    except InvalidArgumentError as exc:
+        option = "--" + exc.argument.replace("push_off_duration", "duration").replace("_", "-")
+        print(f"jumpbot: error: {option}: {exc.problem}", file=sys.stderr)
+        return 2
     except JumpbotError as exc:
         print(f"jumpbot: {exc}", file=sys.stderr)
         return 1
@@ -137,10 +165,12 @@ def _plan(args) -> int:
     robot = load()
     target = _target(args)
     plan = plan_push_off(robot, target)
+    used = plan.target
     peak = ", ".join(f"{n} {v:.1f}" for n, v in zip(("ankle", "knee", "hip"), plan.peak_torque, strict=True))
     print(
-        f"feasible: {target.height:.3f} m jump, push-off {plan.duration:.3f} s, take-off "
-        f"{plan.takeoff_velocity:.2f} m/s, peak torques (N m) {peak} (limit {target.torque_limit:.0f})"
+        f"feasible: {used.height:.3f} m jump, push-off {plan.duration:.3f} s, take-off "
+        f"{plan.takeoff_velocity:.2f} m/s, peak torques (N m) {peak} (allowed {used.usable_torque:.1f}: "
+        f"limit {used.torque_limit:.1f} less {used.torque_margin:.1f} for feedback)"
     )
     return 0
 
@@ -181,7 +211,7 @@ def _jump(args) -> int:
     out: Path = args.out
     _check_writable(out)
     if args.html is not None:
-        _check_writable(args.html.parent if str(args.html.parent) else Path("."))
+        _check_writable(args.html.parent)
     robot = load()
     target = _target(args)
     bar, update = _progress_bar(args.progress, args.t_final)
@@ -218,16 +248,25 @@ def _jump(args) -> int:
     else:
         print(_human_summary(summary, out, written, args.html))
     if args.view:
-        from .viewer import JumpViewer
-
-        with JumpViewer(robot) as viewer:
-            print(f"live viewer: {viewer.url}  (playing the jump; Ctrl-C to stop)", flush=True)
-            try:
-                viewer.play(result, speed=1.0)
-                input("press Enter to close the viewer ") if sys.stdin.isatty() else None
-            except KeyboardInterrupt:
-                pass
+        _view(robot, result)
     return 0
+
+
+def _view(robot, result) -> None:
+    """Live MeshCat viewer: interactive, a looping animation until Enter; otherwise the jump played once."""
+    from .viewer import JumpViewer
+
+    with JumpViewer(robot) as viewer:
+        try:
+            if sys.stdin.isatty():
+                viewer.record(result, loop=True)
+                print(f"live viewer: {viewer.url}  (the jump loops; press Enter to close)", flush=True)
+                input()
+            else:
+                print(f"live viewer: {viewer.url}  (playing the jump once)", flush=True)
+                viewer.play(result, speed=1.0)
+        except (KeyboardInterrupt, EOFError):
+            pass
 
 
 def _write_csv(result, path: Path) -> None:

@@ -27,7 +27,7 @@ coordinates (on the ground q1, q2 = the pinned tip, v1 = v2 = 0) and tau the (3,
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -35,7 +35,7 @@ import pinocchio as pin
 from .errors import InvalidArgumentError
 from .robot import Jumpbot
 from .task_space import GroundTaskSolver, characteristic_polynomial, gains_from_polynomial
-from .trajectory import PushOffPlan, Quintic
+from .trajectory import GRAVITY, PushOffPlan, Quintic, _is_real
 
 __all__ = [
     "TrackingGains",
@@ -57,7 +57,7 @@ class TrackingGains:
     def __post_init__(self) -> None:
         for name in ("kp", "kd"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+            if not _is_real(value) or not math.isfinite(value) or value < 0:
                 raise InvalidArgumentError(name, "expected a finite non-negative gain", value)
 
 
@@ -74,6 +74,8 @@ class LandingSettings:
         kp_trunk, kd_trunk: trunk angle hold, 1/s², 1/s.
         flight_stop_time: time to bring the joints to rest after lift-off, s (capped to 40 % of the
             predicted flight time).
+        flight_start_from_plan: start the flight's stopping profile from the push-off's final joint
+            accelerations (True) rather than from zero acceleration (a step in the commanded torque).
     """
 
     depth: float = 0.10
@@ -85,6 +87,23 @@ class LandingSettings:
     kd_trunk: float = 40.0
     flight_stop_time: float = 0.12
     flight_start_from_plan: bool = True
+
+    def __post_init__(self) -> None:
+        for name in (
+            "depth",
+            "min_duration",
+            "kp_height",
+            "kd_height",
+            "kp_trunk",
+            "kd_trunk",
+            "flight_stop_time",
+        ):
+            value = getattr(self, name)
+            if not _is_real(value) or not math.isfinite(value) or value <= 0:
+                raise InvalidArgumentError(name, "expected a finite positive number", value)
+        poles = self.balance_poles
+        if len(poles) != 3 or not all(_is_real(p) and math.isfinite(p) and p < 0 for p in poles):
+            raise InvalidArgumentError("balance_poles", "expected three finite negative numbers (1/s)", poles)
 
 
 def computed_torque(H, C, g, n_passive: int, q2, v2, q2d, v2d, a2d, kp: float, kd: float) -> np.ndarray:
@@ -157,9 +176,12 @@ class JointPD:
     """
 
     def __init__(self, reference, kp: float = 60.0, kd: float = 1.5) -> None:
+        if not callable(reference):
+            raise InvalidArgumentError("reference", "expected a callable t -> (q2d, v2d)", reference)
+        gains = TrackingGains(kp=kp, kd=kd)  # the same checks: finite, non-negative
         self.reference = reference
-        self.kp = float(kp)
-        self.kd = float(kd)
+        self.kp = float(gains.kp)
+        self.kd = float(gains.kd)
 
     def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Motor torques (3,) N m at time t for the air-coordinate state (q, v) (the phase is ignored)."""
@@ -180,7 +202,7 @@ class _Episode:
     rest_height: float = 0.0
     trunk_hold: float = 0.0
     mode: str = "push_off"
-    modes: list = field(default_factory=list)
+    last_time: float = -math.inf
 
 
 class JumpController:
@@ -212,7 +234,7 @@ class JumpController:
         self.task = GroundTaskSolver(robot.ground.model)
         self._push_off = plan.sampler(slice(1, 4))
         self._balance_polynomial = characteristic_polynomial(self.landing.balance_poles)
-        self.gravity = 9.81
+        self.gravity = GRAVITY
         self.reset()
 
     def reset(self) -> None:
@@ -235,8 +257,16 @@ class JumpController:
         return q[1:], v[1:]
 
     def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Motor torques (3,) N m for time t (s), phase "ground"/"air" and the air-coordinate state (q, v)."""
+        """Motor torques (3,) N m for time t (s), phase "ground"/"air" and the air-coordinate state (q, v).
+
+        A call at an earlier time than the previous one starts a new episode (as :meth:`reset`), so one
+        controller can drive several simulations in turn.
+        """
         ep = self._episode
+        if t < ep.last_time:
+            self.reset()
+            ep = self._episode
+        ep.last_time = t
         if phase == "air":
             return self._flight(t, q, v)
         if ep.flown:

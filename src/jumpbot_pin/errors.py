@@ -57,8 +57,9 @@ class InfeasibleJumpError(JumpbotError):
     Attributes:
         requested: the requested jump height in m.
         largest_feasible: the largest jump height in m found feasible with the same settings (None if none).
-        peak_torque: the peak motor torque in N m the request would need.
+        peak_torque: the peak motor torque in N m the request would need (NaN when another limit is hit).
         limit: the motor torque limit, N m. margin: torque kept free for feedback, N m.
+        reason: what makes it infeasible when it is not the torque (a joint speed or angle limit).
     """
 
     def __init__(
@@ -68,19 +69,22 @@ class InfeasibleJumpError(JumpbotError):
         peak_torque: float,
         limit: float,
         margin: float = 0.0,
+        reason: str | None = None,
     ):
         self.requested = requested
         self.largest_feasible = largest_feasible
         self.peak_torque = peak_torque
         self.limit = limit
         self.margin = margin
+        self.reason = reason
         best = "none" if largest_feasible is None else f"{largest_feasible:.3f} m"
-        allowed = f"the {limit:.1f} N m motor limit" + (
-            f" less {margin:.1f} N m kept for feedback" if margin else ""
-        )
+        if reason is None:
+            allowed = f"the {limit:.1f} N m motor limit"
+            if margin:
+                allowed += f" less {margin:.1f} N m kept for feedback"
+            reason = f"needs {peak_torque:.1f} N m, above {allowed}"
         super().__init__(
-            f"a {requested:.3f} m jump needs {peak_torque:.1f} N m, above {allowed}; "
-            f"largest feasible height with these settings: {best}"
+            f"a {requested:.3f} m jump {reason}; largest feasible height with these settings: {best}"
         )
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from .controller import JumpController, LandingSettings, TrackingGains
 from .robot import ACTUATED_JOINTS, Jumpbot
 from .simulation import SimulationResult, simulate
+from .simulation.result import to_json_compatible
 from .trajectory import JumpTarget, PushOffPlan, plan_push_off
 
 __all__ = ["JumpOutcome", "run_jump", "summarize", "REST_SPEED"]
@@ -156,20 +157,9 @@ def summarize(
         "fell": fell,
         "end_time_s": float(t[-1]),
         "events": [
-            {"time_s": float(e.time), "kind": e.kind, "details": _jsonable(e.details)} for e in result.events
+            {"time_s": float(e.time), "kind": e.kind, "details": to_json_compatible(e.details)}
+            for e in result.events
         ],
         "wall_time_s": wall_time,
         "real_time_factor": float(t[-1] / wall_time) if wall_time and wall_time > 0 else None,
     }
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    return value

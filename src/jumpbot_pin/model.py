@@ -72,6 +72,15 @@ def _plain(a, b, c, shape: tuple[int]) -> bool:
 _FLOAT64 = np.dtype(np.float64)
 
 
+def _finite_result(out: np.ndarray, what: str) -> np.ndarray:
+    """``out`` when finite; otherwise the (finite) inputs were too large for floating point."""
+    if not math.isfinite(sum(out.tolist())):
+        raise InvalidArgumentError(
+            "q, v", f"{what} overflows: the inputs are too large to give a finite result"
+        )
+    return out
+
+
 class PlanarModel:
     """A planar rigid-body model: Pinocchio model + data, seen in the plane of motion.
 
@@ -102,7 +111,12 @@ class PlanarModel:
             raise InvalidArgumentError(
                 "model", f"every joint must have one coordinate (nq = {model.nq}, nv = {model.nv})", model
             )
-        a, b = plane
+        try:
+            a, b = (int(i) for i in plane)
+        except (TypeError, ValueError):
+            raise InvalidArgumentError(
+                "plane", "expected a pair of world axis indices out of 0, 1, 2", plane
+            ) from None
         if {a, b} - {0, 1, 2} or a == b:
             raise InvalidArgumentError(
                 "plane", "expected two different world axis indices out of 0, 1, 2", plane
@@ -223,7 +237,7 @@ class PlanarModel:
         tau = as_vector(tau, self._n_act, "tau")
         full = np.zeros(self.nv)
         full[self._act_index] = tau
-        return pin.aba(self.model, self.data, q, v, full)
+        return _finite_result(pin.aba(self.model, self.data, q, v, full), "forward_dynamics")
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Generalized forces H q̈ + C + g needed for the acceleration ``a``, by RNEA; (nv,)."""
@@ -234,7 +248,7 @@ class PlanarModel:
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
-        return pin.rnea(self.model, self.data, q, v, a)
+        return _finite_result(pin.rnea(self.model, self.data, q, v, a), "inverse_dynamics")
 
     # -- centre of gravity -------------------------------------------------------------------------------
     def com(self, q) -> np.ndarray:

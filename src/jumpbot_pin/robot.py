@@ -182,6 +182,10 @@ class Jumpbot:
             if not air_pin.existFrame(point):
                 raise DescriptionError(point, "required frame (a link fixed to the robot) is missing")
         self.link_lengths = self._read_lengths(description)
+        top = air_pin.frames[air_pin.getFrameId("trunk_top")]
+        if air_pin.frames[air_pin.getFrameId("trunk")].parentJoint != top.parentJoint:
+            raise DescriptionError("trunk_top", "the trunk_top frame must be fixed to the trunk link")
+        self.link_lengths["trunk"] = float(np.linalg.norm(top.placement.translation))
         self.air = AirModel(air_pin, ACTUATED_JOINTS, plane=(0, 2), name="air")
         locked = [air_pin.getJointId("tip_x"), air_pin.getJointId("tip_z")]
         self._ground_pin = pin.buildReducedModel(air_pin, locked, pin.neutral(air_pin))
@@ -199,7 +203,6 @@ class Jumpbot:
         lengths = {}
         for link, joint in chain.items():
             lengths[link] = float(np.linalg.norm(description.joints[joint].origin[:3, 3]))
-        lengths["trunk"] = float(np.linalg.norm(description.joints["trunk_top_fixed"].origin[:3, 3]))
         return lengths
 
     def ground_at(self, pivot) -> GroundModel:

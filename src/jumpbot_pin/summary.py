@@ -7,10 +7,7 @@ import numpy as np
 from .description import JUMPBOT_LINKS
 from .robot import Jumpbot
 
-__all__ = ["FLAT_FOOT_ANGLE", "standing_pose", "link_table", "model_summary"]
-
-#: q3 (rad) at which the foot lies flat, tip and heel on the floor.
-FLAT_FOOT_ANGLE = 0.8726646259971648  # 50°
+__all__ = ["flat_foot_angle", "standing_pose", "link_table", "model_summary"]
 
 
 def standing_pose(robot: Jumpbot) -> np.ndarray:
@@ -18,11 +15,11 @@ def standing_pose(robot: Jumpbot) -> np.ndarray:
 
     q3 is the angle at which the heel touches the floor; q4 = −q3 puts the shank vertical.
     """
-    q3 = _flat_foot_angle(robot)
+    q3 = flat_foot_angle(robot)
     return np.array([q3, -q3, 0.0, 0.0])
 
 
-def _flat_foot_angle(robot: Jumpbot) -> float:
+def flat_foot_angle(robot: Jumpbot) -> float:
     """q3 at which the heel is on the floor (the heel lies below the tip-to-ankle line)."""
     fid = robot.ground.frame_id("heel")
     placement = robot.ground.model.frames[fid].placement.translation

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -37,6 +38,7 @@ __all__ = [
     "JumpTarget",
     "PushOffPlan",
     "JumpPlanningError",
+    "GRAVITY",
     "Quintic",
     "HermiteTable",
     "crouch_pose",
@@ -50,13 +52,23 @@ class JumpPlanningError(JumpbotError):
 
     Attributes:
         constraint: which constraint ("joint_limit", "heel", "speed", "profile", "pose").
-        time: time along the push-off, s (None when not tied to a time).
+        problem: what is wrong. time: time along the push-off, s (None when not tied to a time).
     """
 
     def __init__(self, constraint: str, problem: str, time: float | None = None) -> None:
         self.constraint = constraint
+        self.problem = problem
         self.time = time
         super().__init__(problem if time is None else f"{problem} (at t = {time:.3f} s of the push-off)")
+
+
+#: Magnitude of gravity, m/s² (that of the Pinocchio models, whose gravity is −9.81 along z).
+GRAVITY = 9.81
+
+
+def _is_real(value) -> bool:
+    """A real number (int, float, numpy scalar), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -69,7 +81,9 @@ class Quintic:
     @classmethod
     def fit(cls, duration: float, start, end) -> Quintic:
         """Quintic from ``start`` = (p0, v0, a0) to ``end`` = (p1, v1, a1) (scalars or arrays) over T."""
-        T = float(duration)
+        T = float(duration) if _is_real(duration) else math.nan
+        if not (math.isfinite(T) and T > 0):
+            raise InvalidArgumentError("duration", "expected a finite positive duration (s)", duration)
         p0, v0, a0 = (np.asarray(x, dtype=float) for x in start)
         p1, v1, a1 = (np.asarray(x, dtype=float) for x in end)
         v0s, a0s, v1s, a1s = v0 * T, a0 * T * T, v1 * T, a1 * T * T
@@ -123,7 +137,8 @@ class JumpTarget:
         rise: COG rise during the push-off, m.
         crouch_foot_angle: q3 at the start, rad (foot raised on its tip: below 0.87 rad, the flat foot).
         crouch_trunk_angle, takeoff_trunk_angle: θ_trunk = q3+q4+q5+q6 at start and lift-off, rad.
-        torque_limit: motor torque limit, N m (RE 40 stall 2.5 N m × gear 8).
+        torque_limit: motor torque limit, N m; None: the robot's own (its URDF effort limits, 20 N m for
+            the RE 40: 2.5 N m stall × gear 8).
         torque_margin: torque the desired push-off must leave free for the feedback of Eq. (10), N m; a
             push-off is feasible when its peak torque is at most torque_limit − torque_margin.
         step: integration step of the desired motion, s.
@@ -136,41 +151,55 @@ class JumpTarget:
     crouch_foot_angle: float = 0.45
     crouch_trunk_angle: float = -0.45
     takeoff_trunk_angle: float = -0.15
-    torque_limit: float = 20.0
+    torque_limit: float | None = None
     torque_margin: float = 1.0
     step: float = 5e-4
 
     def __post_init__(self) -> None:
         for name in ("height", "push_off_duration", "crouch_height", "rise", "torque_limit", "step"):
             value = getattr(self, name)
-            if name == "push_off_duration" and value is None:
+            if value is None and name in ("push_off_duration", "torque_limit"):
                 continue
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            if not _is_real(value) or not math.isfinite(value) or value <= 0:
                 raise InvalidArgumentError(name, "expected a finite positive number", value)
         for name in ("crouch_foot_angle", "crouch_trunk_angle", "takeoff_trunk_angle"):
             value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value):
+            if not _is_real(value) or not math.isfinite(value):
                 raise InvalidArgumentError(name, "expected a finite number (rad)", value)
-        if not (isinstance(self.torque_margin, (int, float)) and 0 <= self.torque_margin < self.torque_limit):
+        limit = math.inf if self.torque_limit is None else self.torque_limit
+        if not (_is_real(self.torque_margin) and 0 <= self.torque_margin < limit):
             raise InvalidArgumentError(
                 "torque_margin", "expected a number in [0, torque_limit) N m", self.torque_margin
             )
         if self.step > self.duration / 20:
+            if self.push_off_duration is not None:
+                raise InvalidArgumentError(
+                    "push_off_duration",
+                    f"a push-off of {self.duration:.4f} s is too short: at least {20 * self.step:.3f} s",
+                    self.push_off_duration,
+                )
             raise InvalidArgumentError("step", "must be at most 1/20 of the push-off duration", self.step)
 
     @staticmethod
     def default_duration(height: float, rise: float, margin: float = 1.25) -> float:
         """Push-off duration T (s) solving margin · (0.4 v_to T + 0.05 g T²) = rise, v_to = sqrt(2 g h)."""
-        if not (isinstance(rise, (int, float)) and math.isfinite(rise) and rise > 0):
-            raise InvalidArgumentError("rise", "expected a finite positive number", rise)
-        v = math.sqrt(2.0 * 9.81 * height)
-        a, b, c = 0.05 * 9.81, 0.4 * v, -rise / margin
+        for name, value in (("height", height), ("rise", rise)):
+            if not (_is_real(value) and math.isfinite(value) and value > 0):
+                raise InvalidArgumentError(name, "expected a finite positive number", value)
+        v = math.sqrt(2.0 * GRAVITY * height)
+        a, b, c = 0.05 * GRAVITY, 0.4 * v, -rise / margin
         return (-b + math.sqrt(b * b - 4 * a * c)) / (2 * a)
 
     @property
     def usable_torque(self) -> float:
-        """torque_limit − torque_margin, N m: the most the desired push-off may need."""
-        return self.torque_limit - self.torque_margin
+        """torque_limit − torque_margin, N m: the most the desired push-off may need (inf when unset)."""
+        return math.inf if self.torque_limit is None else self.torque_limit - self.torque_margin
+
+    def for_robot(self, robot: Jumpbot) -> JumpTarget:
+        """The target with ``torque_limit`` set to the robot's smallest motor limit when it is None."""
+        if self.torque_limit is not None:
+            return self
+        return replace(self, torque_limit=float(np.min(robot.torque_limit)))
 
     @property
     def duration(self) -> float:
@@ -181,8 +210,8 @@ class JumpTarget:
 
     @property
     def takeoff_velocity(self) -> float:
-        """v_to = sqrt(2 g h), m/s (g = 9.81 m/s²)."""
-        return math.sqrt(2.0 * 9.81 * self.height)
+        """v_to = sqrt(2 g h), m/s (g = GRAVITY = 9.81 m/s²)."""
+        return math.sqrt(2.0 * GRAVITY * self.height)
 
 
 @dataclass(frozen=True)
@@ -209,7 +238,7 @@ class PushOffPlan:
     com: np.ndarray
     com_velocity: np.ndarray
     angular_momentum: np.ndarray
-    gravity: float = field(default=9.81)
+    gravity: float = field(default=GRAVITY)
 
     @property
     def duration(self) -> float:
@@ -316,7 +345,8 @@ def crouch_pose(robot: Jumpbot, target: JumpTarget) -> np.ndarray:
         com = ground.com(pose(x))
         return [com[0], com[1] - target.crouch_height]
 
-    sol = least_squares(residual, [-1.0, 1.5], bounds=(lower[1:3], upper[1:3]), xtol=1e-14, ftol=1e-14)
+    guess = np.clip([-1.0, 1.5], lower[1:3], upper[1:3])
+    sol = least_squares(residual, guess, bounds=(lower[1:3], upper[1:3]), xtol=1e-14, ftol=1e-14)
     q = pose(sol.x)
     if np.max(np.abs(sol.fun)) > 1e-7:
         raise JumpPlanningError(
@@ -330,15 +360,31 @@ def crouch_pose(robot: Jumpbot, target: JumpTarget) -> np.ndarray:
 
 
 def plan_push_off(robot: Jumpbot, target: JumpTarget, *, check_torque: bool = True) -> PushOffPlan:
-    """Integrate the desired push-off of ``target`` and check it (torque, joint limits, heel, GRF).
+    """Integrate the desired push-off of ``target`` and check it (torque, joint limits and speeds, heel).
 
     Raises:
-        InfeasibleJumpError: the motion needs more than ``target.torque_limit`` (with the largest feasible
-            height found by bisection).
-        JumpPlanningError: the motion leaves the joint limits, puts the heel on the floor, needs a joint
-            speed above the motor limit, or its COG profile would unload the foot before T.
+        InfeasibleJumpError: the motion needs more than ``target.torque_limit − torque_margin`` (the
+            robot's motor limit when unset), or a joint speed or angle the robot does not have, with the
+            largest feasible height found by bisection.
+        JumpPlanningError: the motion breaks another constraint (the heel, the COG profile, the crouch).
     """
-    plan = _integrate(robot, target)
+    target = target.for_robot(robot)
+    try:
+        plan = _integrate(robot, target)
+    except JumpPlanningError as exc:
+        if exc.constraint not in ("speed", "joint_limit") or not check_torque:
+            raise
+        best = largest_feasible_height(robot, target)
+        if best is None or best >= target.height:
+            raise
+        raise InfeasibleJumpError(
+            target.height,
+            best,
+            math.nan,
+            target.torque_limit,
+            target.torque_margin,
+            reason=f"is out of reach: {exc}",
+        ) from None
     if check_torque and np.max(plan.peak_torque) > target.usable_torque:
         best = largest_feasible_height(robot, target)
         raise InfeasibleJumpError(
@@ -353,6 +399,7 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
     Searched between 1 mm and ``target.height`` with the other settings of ``target``; None if even 1 mm
     is infeasible.
     """
+    target = target.for_robot(robot)
 
     def feasible(height: float) -> bool:
         try:
@@ -376,7 +423,7 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
 
 
 def _integrate(robot: Jumpbot, target: JumpTarget) -> PushOffPlan:
-    g = 9.81
+    g = GRAVITY
     T = target.duration
     z0 = target.crouch_height
     v_to = target.takeoff_velocity
@@ -471,7 +518,7 @@ def _integrate(robot: Jumpbot, target: JumpTarget) -> PushOffPlan:
             "speed", f"joint '{robot.ground.joint_names[j]}' would need {vs[k, j]:.1f} rad/s", float(ts[k])
         )
     heel = robot.ground.frame_id("heel")
-    for k in range(0, n + 1, 10):
+    for k in range(n + 1):
         pin.framesForwardKinematics(ground_model, ground_data, qs[k])
         if ground_data.oMf[heel].translation[2] <= 0.0:
             raise JumpPlanningError("heel", "the desired motion puts the heel on the floor", float(ts[k]))

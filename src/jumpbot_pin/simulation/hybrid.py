@@ -41,7 +41,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
-from .._checks import as_positive, as_vector
+from .._checks import as_positive, as_real_array, as_vector
 from ..errors import InvalidArgumentError, SimulationError
 from ..robot import AIR_JOINTS, Jumpbot
 from .integrator import DormandPrince
@@ -171,12 +171,15 @@ class _Hybrid:
     def _command(self, t: float, phase: str, q6: np.ndarray, v6: np.ndarray) -> np.ndarray:
         """The controller's torque, checked (shape (3,), finite) and kept in ``raw_tau``; clipped copy."""
         out = self.controller(t, phase, q6, v6)
-        try:
-            raw = np.array(out, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise SimulationError(
-                f"the controller's output is not a vector of 3 numbers ({exc})", t
-            ) from None
+        if type(out) is np.ndarray and out.dtype == np.float64:
+            raw = out.copy()
+        else:
+            try:
+                raw = np.array(as_real_array(out, "tau", "3 real numbers"))
+            except InvalidArgumentError as exc:
+                raise SimulationError(
+                    f"the controller's output is not 3 real numbers ({exc.problem})", t
+                ) from None
         if raw.shape != (3,):
             raise SimulationError(f"the controller returned an array of shape {raw.shape}, expected (3,)", t)
         a, b, c = raw.tolist()

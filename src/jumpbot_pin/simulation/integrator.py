@@ -5,7 +5,7 @@ events), so this module holds only the tableau and the three operations it needs
 state vectors where numpy call overhead, not arithmetic, is the cost:
 
     step:   y₁ = y₀ + h Σᵢ bᵢ kᵢ,  kᵢ = f(t₀ + cᵢ h, y₀ + h Σⱼ aᵢⱼ kⱼ)   (7 stages, the 7th = f(t₁, y₁), FSAL)
-    error:  e = h Σᵢ eᵢ kᵢ  (5th- minus 4th-order solution),  ‖e‖ = RMS of eᵢ / (atol + rtol·max(|y₀|, |y₁|))
+    error:  e = h Σᵢ eᵢ kᵢ  (5th- minus 4th-order solution),  ‖e‖ = RMS of eᵢ / (atol + rtol·|y₁|)
     dense:  y(t₀ + θh) = y₀ + h Kᵀ P [θ, θ², θ³, θ⁴]ᵀ,  0 ≤ θ ≤ 1   (Hairer, Nørsett & Wanner; Shampine)
 
 The error norm scales by atol + rtol·|y₁| (the new state only).

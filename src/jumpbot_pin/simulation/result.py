@@ -39,12 +39,12 @@ class Event(NamedTuple):
     details: dict
 
 
-def _plain(value: Any) -> Any:
+def to_json_compatible(value: Any) -> Any:
     """``value`` with numpy scalars and arrays turned into Python numbers and lists (for JSON)."""
     if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): to_json_compatible(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [to_json_compatible(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
@@ -97,7 +97,9 @@ class SimulationResult:
 
     def __post_init__(self) -> None:
         for name in self._ARRAYS:
-            getattr(self, name).setflags(write=False)
+            array = np.array(getattr(self, name))  # a private copy: the caller's arrays stay writable
+            array.setflags(write=False)
+            object.__setattr__(self, name, array)
 
     # -- events -----------------------------------------------------------------------------------
     def events_of(self, kind: str) -> list[Event]:
@@ -135,13 +137,9 @@ class SimulationResult:
                 start = i
         return intervals
 
-    def flight_time(self) -> float:
-        """Total time spent in the air, s."""
+    def time_in_air(self) -> float:
+        """Total time spent in the air, summed over every flight phase, s."""
         return sum(t1 - t0 for phase, t0, t1 in self.phase_intervals() if phase == "air")
-
-    def jump_height(self) -> float:
-        """Highest COG height reached minus the COG height at the start, m."""
-        return float(self.com[:, 1].max() - self.com[0, 1])
 
     def at(self, time: float) -> int:
         """Index of the last row logged at or before ``time`` (s)."""
@@ -160,8 +158,8 @@ class SimulationResult:
         meta = {
             "format": _FORMAT,
             # repr of floats round-trips exactly through JSON's number syntax
-            "events": [[float(e.time), e.kind, _plain(e.details)] for e in self.events],
-            "settings": _plain(self.settings),
+            "events": [[float(e.time), e.kind, to_json_compatible(e.details)] for e in self.events],
+            "settings": to_json_compatible(self.settings),
         }
         np.savez(path, _meta=np.array(json.dumps(meta)), **arrays)
         return path
