@@ -194,3 +194,13 @@ def test_control_loop_quick_run_and_the_timed_step_is_eq9(robot, rng, capsys):
     for row in rows + ("1.0 s", "2.0 s", "4.0 s", "per simulated s", "log-log exp."):
         assert row in out, row
     assert out.count("met") + out.count("MISSED") >= 7
+
+
+def test_api_and_simulation_benchmarks_run_in_quick_mode(capsys):
+    from benchmarks import api_calls, simulation_speed
+
+    api_calls.main(quick=True)
+    simulation_speed.main(quick=True)
+    out = capsys.readouterr().out
+    for row in ("mass_matrix", "set H, C, g, COG, J_COG", "passive flight", "bare aba + RK4"):
+        assert row in out, row
