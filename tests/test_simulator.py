@@ -399,3 +399,23 @@ def test_controller_output_must_be_three_real_numbers(robot, output):
     q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
     with pytest.raises(SimulationError):
         simulate(robot, lambda t, phase, q, v: output, q0, np.zeros(6), 0.01, phase="air")
+
+
+def test_random_drops_and_pushes_end_with_a_result_or_a_clear_error(robot):
+    """Robustness: messy contacts (slips, bounces, falls) never hang or return non-finite numbers."""
+    from jumpbot_pin.controller import JumpController
+    from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+
+    plan = plan_push_off(robot, JumpTarget(height=0.05))
+    rng = np.random.default_rng(7)
+    for _ in range(6):
+        controller = JumpController(robot, plan)
+        controller.start_in_flight()  # hold the joints, then land
+        q0 = np.r_[0.0, rng.uniform(0.0, 0.08), plan.q[-1] + rng.normal(0.0, 0.05, 4)]
+        v0 = np.r_[rng.normal(0.0, 0.3, 2), rng.normal(0.0, 1.0, 4)]
+        try:
+            result = simulate(robot, controller, q0, v0, 0.4, phase="air")
+        except JumpbotError:
+            continue
+        assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.v))
+        assert result.events[-1].kind == "end"

@@ -241,6 +241,14 @@ class JumpController:
         """Forget the episode (call before reusing the controller for a new simulation)."""
         self._episode = _Episode()
 
+    def start_in_flight(self) -> None:
+        """Begin a new episode as if after a lift-off (a drop test).
+
+        In the air the joints are brought to rest and held; the first ground call starts the landing.
+        """
+        self.reset()
+        self._episode.flown = True
+
     @property
     def mode(self) -> str:
         """Current regime: "push_off", "stop_on_ground", "flight" or "landing"."""

@@ -63,7 +63,9 @@ _H_MIN = 1e-13  # s; a smaller step means the integration has failed
 _SAME_TIME = 1e-12  # s; events this close are handled together
 _STOPPABLE = EVENT_KINDS - {"end"}
 _MAX_SAME_TIME_EVENTS = 50  # events in a row without time advancing: the contact model chatters
-_MAX_STEPS_PER_SAMPLE = 100  # accepted steps per control (or log) period, on average, before the run is given up
+_MAX_STEPS_PER_SAMPLE = (
+    100  # accepted steps per control (or log) period, on average, before the run is given up
+)
 
 
 class _Stop(Exception):
