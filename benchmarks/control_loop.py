@@ -134,18 +134,18 @@ def eq9_error(controller: JumpController, mode: str, t: float, q: np.ndarray, v:
     if mode == "landing":
         task = controller.task
         recorded = []
-        accelerations = task.accelerations
+        solve = task.solve
 
         def spy(*args):
-            recorded.append(accelerations(*args))
+            recorded.append(solve(*args))
             return recorded[-1]
 
-        task.accelerations = spy
+        task.solve = spy
         try:
             tau = controller(t, "ground", q, v)
         finally:
-            del task.accelerations
-        reference = eq9_torque(controller.robot.ground.model, 1, q[2:], v[2:], recorded[0][1:])
+            del task.solve
+        reference = eq9_torque(controller.robot.ground.model, 1, q[2:], v[2:], recorded[0][0][1:])
     elif mode == "push_off":
         tau = controller(t, "ground", q, v)
         qd, vd, ad = controller.plan.sample(t)
@@ -191,8 +191,6 @@ def bare_calls(robot: jumpbot_pin.Jumpbot, mode: str):
             nle(mg, dt, q, v)
             jcom(mg, dt, q, False)
             com(mg, dt, q, v, zeros, False)
-            crba(mg, dg, q)
-            rnea(mg, dg, q, v, acc_g)
 
     return bare
 
@@ -375,10 +373,8 @@ def main(quick: bool = False, out_dir: Path | None = None) -> None:
             f"{_verdict(lat.ratio <= TARGET_RATIO):<9}"
         )
     print("  bare: push_off crba + rnea (ground, 4 DOF); flight crba + rnea (air, 6 DOF);")
-    print(
-        "        landing + task solver: centerOfMass x2, computeCentroidalMomentum, crba, nonLinearEffects,"
-    )
-    print("        jacobianCenterOfMass (ground)")
+    print("        landing (the task solver's calls): centerOfMass x2, computeCentroidalMomentum, crba,")
+    print("        nonLinearEffects, jacobianCenterOfMass (ground)")
 
     speed = measure_speed(robot, speed_repeats)
     print(

@@ -47,3 +47,18 @@ def test_balance_gains_place_the_poles(omega2):
 def test_balance_gains_reject_unstable_poles():
     with pytest.raises(InvalidArgumentError):
         balance_gains((-1.0, 2.0, -3.0), 10.0)
+
+
+def test_solve_gives_the_torques_of_eq9_for_its_accelerations(robot, rng):
+    from jumpbot_pin import partition
+
+    solver = GroundTaskSolver(robot.ground.model)
+    for _ in range(5):
+        q = np.array([0.4, -1.2, 2.0, -1.6]) + 0.2 * rng.standard_normal(4)
+        v = rng.standard_normal(4)
+        acc, tau = solver.solve(q, v, rng.standard_normal(2), float(rng.standard_normal()))
+        H_new, C_new, g_new = partition(
+            robot.ground.mass_matrix(q), robot.ground.coriolis(q, v), robot.ground.gravity(q), 1
+        )
+        np.testing.assert_allclose(tau[1:], H_new @ acc[1:] + C_new + g_new, atol=1e-9)
+        assert abs(tau[0]) < 1e-9

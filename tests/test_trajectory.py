@@ -135,3 +135,16 @@ def test_speed_limited_heights_are_refused_with_the_largest_feasible_value(robot
 def test_quintic_refuses_a_zero_duration():
     with pytest.raises(InvalidArgumentError):
         Quintic.fit(0.0, (0, 0, 0), (1, 0, 0))
+
+
+def test_quintic_feedforward_is_the_known_part_of_eq10():
+    quintic = Quintic.fit(
+        0.12,
+        (np.array([0.1, -0.4]), np.array([3.0, -2.0]), np.zeros(2)),
+        (np.array([0.1, -0.4]), np.zeros(2), np.zeros(2)),
+    )
+    for t in (0.0, 0.05, 0.12, 0.3):
+        p, dp, ddp = quintic(t)
+        np.testing.assert_allclose(
+            quintic.feedforward(t, 900.0, 60.0), ddp + 900.0 * p + 60.0 * dp, rtol=1e-12
+        )

@@ -308,8 +308,9 @@ class JumpController:
             ep.stop_start = t
             a0 = self.plan.a[-1, 1:] if self.landing.flight_start_from_plan else np.zeros(3)
             ep.stop = Quintic.fit(duration, (q[3:], v[3:], a0), (q[3:], np.zeros(3), np.zeros(3)))
-        qd, vd, ad = ep.stop(t - ep.stop_start)
-        return self.air_law.tracking_torque(q, v, qd, vd, ad, self.gains)
+        gains = self.gains
+        feedforward = ep.stop.feedforward(t - ep.stop_start, gains.kp, gains.kd)
+        return self.air_law.torque(q, v, feedforward - gains.kp * q[3:] - gains.kd * v[3:])
 
     def _landing(self, t, q, v):
         ep = self._episode
@@ -334,5 +335,4 @@ class JumpController:
         k1, k2, k3 = gains_from_polynomial(self._balance_polynomial, max((self.gravity + az) / height, 1.0))
         ax = -k1 * x - k2 * vx - k3 * momentum / (self.task.mass * height)
         at = settings.kp_trunk * (ep.trunk_hold - trunk) - settings.kd_trunk * trunk_rate
-        acc = self.task.accelerations(qg, vg, (ax, az), at)
-        return self.ground_law.torque(qg, vg, acc[1:])
+        return self.task.solve(qg, vg, (ax, az), at)[1][1:]

@@ -113,6 +113,28 @@ class Quintic:
         values = basis @ self.coefficients
         return values[0], values[1], values[2]
 
+    def feedforward(self, t: float, kp: float, kd: float) -> np.ndarray:
+        """p̈ + kp p + kd ṗ at time t (clamped to [0, T]): the part of Eq. (10) known in advance.
+
+        With it, q̈2c = feedforward − kp q − kd q̇ (one matrix product instead of three).
+        """
+        T = self.duration
+        s = min(max(t / T, 0.0), 1.0)
+        s2 = s * s
+        s3 = s2 * s
+        u, w = kd / T, 1.0 / (T * T)
+        weights = np.array(
+            [
+                kp,
+                kp * s + u,
+                kp * s2 + 2 * s * u + 2 * w,
+                kp * s3 + 3 * s2 * u + 6 * s * w,
+                kp * s2 * s2 + 4 * s3 * u + 12 * s2 * w,
+                kp * s3 * s2 + 5 * s2 * s2 * u + 20 * s3 * w,
+            ]
+        )
+        return weights @ self.coefficients
+
     def scalar(self, t: float) -> tuple[float, float, float]:
         """(p, ṗ, p̈) of a scalar quintic at time t (clamped to [0, T]), as Python floats."""
         T = self.duration
