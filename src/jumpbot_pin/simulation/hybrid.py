@@ -119,6 +119,7 @@ class _Hybrid:
         self.tau_ground = np.zeros(4)
         self.tau_air = np.zeros(6)
         self.raw_tau = np.zeros(3)
+        self.within_limits = True
         self.clipping = np.zeros(3, dtype=bool)
         self.clipping_any = False
         self.clips = np.zeros(3, dtype=np.int64)
@@ -189,7 +190,8 @@ class _Hybrid:
             raise SimulationError(f"the controller returned non-finite torques {raw.tolist()}", t)
         self.raw_tau = raw
         la, lb, lc = self.limit_list
-        if -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc:
+        self.within_limits = -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc
+        if self.within_limits:
             return raw
         return np.clip(raw, -self.limit, self.limit)
 
@@ -200,9 +202,7 @@ class _Hybrid:
 
     def _account_clips(self, t: float, y: np.ndarray) -> None:
         """Count clipped commands per motor; log "torque_limit" when a motor starts being clipped."""
-        a, b, c = self.raw_tau.tolist()
-        la, lb, lc = self.limit_list
-        if -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc:
+        if self.within_limits:  # set by _command for the command now held
             if self.clipping_any:
                 self.clipping = np.zeros(3, dtype=bool)
                 self.clipping_any = False
