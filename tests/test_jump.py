@@ -101,3 +101,11 @@ def test_a_controller_drives_several_runs_in_turn(robot):
     second = simulate(robot, controller, q0, v0, 0.6)
     np.testing.assert_array_equal(first.q, second.q)
     assert [e.kind for e in first.events] == [e.kind for e in second.events]
+
+
+def test_a_continuous_controller_jumps_exactly_and_lands(robot):
+    """control_rate=None evaluates the controller at every integrator stage (times not monotonic)."""
+    s = run_jump(robot, JumpTarget(height=0.10), t_final=1.5, control_rate=None).summary
+    assert abs(s["jump_height_m"] - 0.10) < 5e-4
+    assert s["push_off_tracking_error_rad"]["max"] < 1e-6
+    assert s["landed"] and s["torque_limit_hits"] == 0

@@ -267,14 +267,15 @@ class JumpController:
     def __call__(self, t: float, phase: str, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Motor torques (3,) N m for time t (s), phase "ground"/"air" and the air-coordinate state (q, v).
 
-        A call at an earlier time than the previous one starts a new episode (as :meth:`reset`), so one
-        controller can drive several simulations in turn.
+        A call at t = 0 after calls at later times starts a new episode (as :meth:`reset`), so one
+        controller can drive several simulations in turn. (Within a run the time may step back a little:
+        a continuous controller is evaluated at the integrator's stage and event-search times.)
         """
         ep = self._episode
-        if t < ep.last_time:
+        if t <= 0.0 < ep.last_time:
             self.reset()
             ep = self._episode
-        ep.last_time = t
+        ep.last_time = max(ep.last_time, t)
         if phase == "air":
             return self._flight(t, q, v)
         if ep.flown:
