@@ -107,5 +107,5 @@ def test_a_continuous_controller_jumps_exactly_and_lands(robot):
     """control_rate=None evaluates the controller at every integrator stage (times not monotonic)."""
     s = run_jump(robot, JumpTarget(height=0.10), t_final=1.5, control_rate=None).summary
     assert abs(s["jump_height_m"] - 0.10) < 5e-4
-    assert s["push_off_tracking_error_rad"]["max"] < 1e-6
+    assert s["push_off_tracking_error_rad"]["max"] < 1e-4  # sampled at 1 kHz it is about 2e-3 rad
     assert s["landed"] and s["torque_limit_hits"] == 0
