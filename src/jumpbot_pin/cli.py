@@ -86,7 +86,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=None,
         help="push-off duration in s (default: derived from the height and --rise)",
     )
-    jump.add_argument("--rise", type=_positive, default=0.12, help="COG rise during the push-off, m (default 0.12)")
+    jump.add_argument(
+        "--rise", type=_positive, default=0.12, help="COG rise during the push-off, m (default 0.12)"
+    )
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
     jump.add_argument(
         "--control-rate",
@@ -94,7 +96,12 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=1000.0,
         help="controller rate in Hz, or 'none' for a continuous controller (default 1000)",
     )
-    jump.add_argument("--friction", type=_non_negative, default=0.8, help="friction coefficient at the tip, for the slip check (default 0.8)")
+    jump.add_argument(
+        "--friction",
+        type=_non_negative,
+        default=0.8,
+        help="friction coefficient at the tip, for the slip check (default 0.8)",
+    )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
