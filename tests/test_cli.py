@@ -162,3 +162,11 @@ def test_jump_writes_a_self_contained_html_animation(tmp_path):
     text = html.read_text(encoding="utf-8")
     assert "<html" in text.lower() and len(text) > 100_000
     assert not re.search(r"<script[^>]*\ssrc=", text, flags=re.I), "the page loads an external script"
+
+
+def test_takeoff_velocity_chooses_the_same_jump_as_its_height(capsys):
+    assert main(["plan", "--takeoff-velocity", "1.4"]) == 0
+    by_velocity = capsys.readouterr().out
+    assert main(["plan", "--height", str(1.4**2 / (2 * 9.81))]) == 0
+    assert capsys.readouterr().out == by_velocity
+    assert main(["plan", "--takeoff-velocity", "1.4", "--height", "0.1"]) == 2

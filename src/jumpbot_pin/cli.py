@@ -65,6 +65,32 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that choose the jump: height or take-off velocity, push-off duration, COG rise."""
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument(
+        "--height",
+        type=_positive,
+        default=None,
+        help="target jump height in m (apex COG height above the lift-off COG height; default 0.10)",
+    )
+    which.add_argument(
+        "--takeoff-velocity",
+        type=_positive,
+        default=None,
+        help="target vertical COG velocity at lift-off in m/s, instead of --height (h = v^2 / 2g)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=_positive,
+        default=None,
+        help="push-off duration in s (default: derived from the height and --rise)",
+    )
+    parser.add_argument(
+        "--rise", type=_positive, default=0.12, help="COG rise during the push-off, m (default 0.12)"
+    )
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``jumpbot`` command."""
     parser = _Parser(
@@ -74,21 +100,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     jump = sub.add_parser("jump", help="simulate a vertical jump and write its outputs")
-    jump.add_argument(
-        "--height",
-        type=_positive,
-        default=0.10,
-        help="target jump height in m (apex COG height above the lift-off COG height; default 0.10)",
-    )
-    jump.add_argument(
-        "--duration",
-        type=_positive,
-        default=None,
-        help="push-off duration in s (default: derived from the height and --rise)",
-    )
-    jump.add_argument(
-        "--rise", type=_positive, default=0.12, help="COG rise during the push-off, m (default 0.12)"
-    )
+    _add_target_arguments(jump)
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
     jump.add_argument(
         "--control-rate",
@@ -115,9 +127,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     jump.add_argument("--quiet", action="store_true", help="print only the output folder")
 
     plan = sub.add_parser("plan", help="check a jump's feasibility (torques) without simulating")
-    plan.add_argument("--height", type=_positive, default=0.10)
-    plan.add_argument("--duration", type=_positive, default=None)
-    plan.add_argument("--rise", type=_positive, default=0.12)
+    _add_target_arguments(plan)
 
     sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG)")
     return parser
@@ -152,9 +162,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _target(args):
-    from .trajectory import JumpTarget
+    from .trajectory import GRAVITY, JumpTarget
 
-    return JumpTarget(height=args.height, push_off_duration=args.duration, rise=args.rise)
+    if args.takeoff_velocity is not None:
+        height = args.takeoff_velocity**2 / (2 * GRAVITY)
+    else:
+        height = 0.10 if args.height is None else args.height
+    return JumpTarget(height=height, push_off_duration=args.duration, rise=args.rise)
 
 
 def _model() -> int:
