@@ -655,18 +655,23 @@ class JumpViewer:
             raise InvalidArgumentError("phase", "expected 'ground' or 'air'", phase)
         self._draw(_Target(self.meshcat), q, self.robot.air.com(q), grf, phase == "air")
 
-    def play(self, result, speed: float = 1.0, fps: float = 30.0) -> None:
-        """Play a result at ``speed`` × real time (0.25: four times slower), ``fps`` frames per second.
-
-        Draws the COG path first and frames the camera on the motion. Sleeps between frames, at most
-        1/fps each; the call lasts about (t_end − t_0) / speed seconds.
-        """
+    def _prepare(self, result, speed, fps) -> tuple[_Track, float, float]:
+        """Checked (track, speed, fps) of a result; frames the camera on it and draws its COG path."""
         speed = as_positive(speed, "speed")
         fps = as_positive(fps, "fps")
         track = _Track.of(result)
         self._frame(track)
         if len(track.t) > 1:
             self.draw_trace(track.com)
+        return track, speed, fps
+
+    def play(self, result, speed: float = 1.0, fps: float = 30.0) -> None:
+        """Play a result at ``speed`` × real time (0.25: four times slower), ``fps`` frames per second.
+
+        Draws the COG path first and frames the camera on the motion. Sleeps between frames, at most
+        1/fps each; the call lasts about (t_end − t_0) / speed seconds.
+        """
+        track, speed, fps = self._prepare(result, speed, fps)
         target = _Target(self.meshcat)
         start = time.monotonic()
         for k, i in enumerate(track.frames(fps, speed)):
@@ -681,12 +686,7 @@ class JumpViewer:
         Frame k (at k / fps s of animation time) shows the result at t_0 + k · speed / fps. The static
         scene shows the first sample. ``loop``: the page repeats the animation (else plays it once).
         """
-        speed = as_positive(speed, "speed")
-        fps = as_positive(fps, "fps")
-        track = _Track.of(result)
-        self._frame(track)
-        if len(track.t) > 1:
-            self.draw_trace(track.com)
+        track, speed, fps = self._prepare(result, speed, fps)
         self._draw(_Target(self.meshcat), track.q[0], track.com[0], track.grf[0], bool(track.air[0]))
         anim = Animation(default_framerate=fps)
         for k, i in enumerate(track.frames(fps, speed)):
