@@ -88,6 +88,11 @@ class Tool:
     forward_dynamics: Callable
     note: str = ""
 
+    @classmethod
+    def of(cls, name: str, model, note: str = "") -> Tool:
+        """The tool whose three callables are ``model``'s methods of the same names."""
+        return cls(name, model.mass_matrix, model.inverse_dynamics, model.forward_dynamics, note)
+
 
 @dataclass(frozen=True)
 class Record:
@@ -143,46 +148,22 @@ def _project_tool(n: int, params: ChainParameters) -> Tool:
         path = Path(tmp) / f"planar_chain_{n}.urdf"
         path.write_text(chain_urdf(n, params), encoding="utf-8")
         planar = load_planar(path, plane=(0, 2))
-    return Tool(
-        "jumpbot_pin",
-        planar.mass_matrix,
-        planar.inverse_dynamics,
-        planar.forward_dynamics,
-        "PlanarModel (load_planar)",
-    )
+    return Tool.of("jumpbot_pin", planar, "PlanarModel (load_planar)")
 
 
 def _textbook_tool(n: int, params: ChainParameters) -> Tool:
     chain = TextbookChain(n, params)
-    return Tool(
-        "textbook",
-        chain.mass_matrix,
-        chain.inverse_dynamics,
-        chain.forward_dynamics,
-        "numpy RNEA; H by n RNEA calls",
-    )
+    return Tool.of("textbook", chain, "numpy RNEA; H by n RNEA calls")
 
 
 def _sympy_tool(n: int, params: ChainParameters) -> Tool:
     chain = symbolic_chain(n, params)
-    return Tool(
-        "sympy",
-        chain.mass_matrix,
-        chain.inverse_dynamics,
-        chain.forward_dynamics,
-        "Lagrange, lambdified (math, cse)",
-    )
+    return Tool.of("sympy", chain, "Lagrange, lambdified (math, cse)")
 
 
 def _codegen_tool(n: int, params: ChainParameters) -> Tool:
     chain = generated_chain(n, params)
-    return Tool(
-        "sympy_codegen",
-        chain.mass_matrix,
-        chain.inverse_dynamics,
-        chain.forward_dynamics,
-        "Lagrange, cse + generated Python (math)",
-    )
+    return Tool.of("sympy_codegen", chain, "Lagrange, cse + generated Python (math)")
 
 
 def _mujoco_tool(n: int, params: ChainParameters) -> Tool:
@@ -436,9 +417,16 @@ def plot(result: Fig3Result, path: Path, title_suffix: str = "") -> Path:
         ax.set_title(FUNCTION_LABELS[function])
         ax.set_xlabel("degrees of freedom n")
         ax.grid(True, which="both", alpha=0.3)
+    return finish_figure(fig, axes, "Cost of the dynamic model of a planar n-link chain" + title_suffix, path)
+
+
+def finish_figure(fig, axes, title: str, path: Path) -> Path:
+    """Label, title and write a row of log-scale cost plots to ``path``; returns it."""
+    import matplotlib.pyplot as plt
+
     axes[0].set_ylabel("time per call from Python, µs")
     axes[0].legend()
-    fig.suptitle("Cost of the dynamic model of a planar n-link chain" + title_suffix, fontsize=10)
+    fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)

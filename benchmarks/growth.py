@@ -26,7 +26,7 @@ import pinocchio as pin
 from . import environment, environment_line
 from . import fig3 as _fig3
 from .chains import chain_model
-from .fig3 import FUNCTIONS, TOLERANCE, time_interleaved
+from .fig3 import FUNCTIONS, TOLERANCE, finish_figure, time_interleaved
 
 __all__ = ["ROBOTS", "RobotCase", "GrowthRecord", "fit_slope", "load_robot", "measure_pinocchio", "main"]
 
@@ -220,14 +220,9 @@ def plot(records: Sequence[GrowthRecord], path: Path, title_suffix: str = "") ->
         ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("time per call from Python, µs")
-    axes[0].legend()
-    fig.suptitle("Growth of bare Pinocchio's cost with the number of DOF" + title_suffix, fontsize=10)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return finish_figure(
+        fig, axes, "Growth of bare Pinocchio's cost with the number of DOF" + title_suffix, path
+    )
 
 
 def main(quick: bool = False, out_dir: Path | str | None = None) -> dict:

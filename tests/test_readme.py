@@ -28,5 +28,8 @@ def test_the_two_commands_are_make_targets_and_ci_runs_the_test_one():
 
 def test_documented_cli_commands_parse():
     parser = get_argument_parser()
-    for line in re.findall(r"^\.venv/bin/jumpbot (.*?)(?:\s{2,}#.*)?$", README, flags=re.M):
-        parser.parse_args(line.split())
+    lines = re.findall(r"^\.venv/bin/jumpbot (.*?)(?:\s{2,}#.*)?$", README, flags=re.M)
+    assert len(lines) >= 4, lines
+    for line in lines:  # argparse raises SystemExit on anything it does not accept
+        args = parser.parse_args(line.split())
+        assert args.command == line.split()[0]
