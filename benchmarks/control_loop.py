@@ -4,7 +4,7 @@
 
 Three measurements, all side by side with a bare reference timed in the same run:
 
-1. Latency of one :class:`~jumpbot_pin.controller.JumpController` step, state → torque, in each regime:
+1. Latency of one :class:`~jumpbot_pin.control.JumpController` step, state → torque, in each regime:
    push-off (Eqs. 9-10 on the ground model, desired joints from the push-off table), flight (Eqs. 9-10 on
    the air model, desired joints from the stop quintic) and landing (COG/trunk task solver, then Eq. 9).
    The states are the rows of a default jump simulated once; the controller is brought to each regime by
@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 import jumpbot_pin
-from jumpbot_pin.controller import JumpController
+from jumpbot_pin.control import JumpController
 from jumpbot_pin.jump import run_jump
 
 from . import environment_line
@@ -153,8 +153,7 @@ def eq9_error(controller: JumpController, mode: str, t: float, q: np.ndarray, v:
         reference = eq9_torque(controller.robot.ground.model, 1, q[2:], v[2:], a2c)
     else:
         tau = controller(t, "air", q, v)
-        episode = controller._episode
-        qd, vd, ad = episode.stop(t - episode.stop_start)
+        qd, vd, ad = controller.flight_reference(t)
         a2c = ad + gains.kp * (qd - q[3:]) + gains.kd * (vd - v[3:])
         reference = eq9_torque(controller.robot.air.model, 3, q, v, a2c)
     tau = np.asarray(tau)

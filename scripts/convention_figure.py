@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.patches import Arc, FancyArrowPatch
 
 import jumpbot_pin
-from jumpbot_pin.plots import draw_robot
+from jumpbot_pin.output.plots import draw_robot
 
 
 def angle_arc(ax, centre, start_deg, sweep_deg, radius, label, colour="k"):

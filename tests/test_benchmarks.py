@@ -147,8 +147,8 @@ def _eq9_by_hand(model, p, q, v, a2c):
 
 def test_control_loop_quick_run_and_the_timed_step_is_eq9(robot, rng, capsys):
     from benchmarks import control_loop
-    from jumpbot_pin.controller import JumpController
-    from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+    from jumpbot_pin.control import JumpController
+    from jumpbot_pin.planning import JumpTarget, plan_push_off
 
     # the step that is timed is Eqs. 9-10: push-off on the ground model (q3 passive) ...
     plan = plan_push_off(robot, JumpTarget())

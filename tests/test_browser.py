@@ -13,7 +13,7 @@ import pytest
 from PIL import Image
 from test_viewer import make_result
 
-from jumpbot_pin.viewer import (
+from jumpbot_pin.output.viewer import (
     AIR_COLOUR,
     GROUND_COLOUR,
     JumpViewer,

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from jumpbot_pin import partition
-from jumpbot_pin.controller import PartitionedComputedTorque, TrackingGains, computed_torque
+from jumpbot_pin.control import PartitionedComputedTorque, TrackingGains
+from support.oracles import computed_torque
 
 
 def _eq9_by_hand(H, C, g, p, q2, v2, q2d, v2d, a2d, kp, kd):
@@ -59,7 +60,7 @@ def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_accel
 )
 def test_bad_landing_settings_are_refused(settings):
     from jumpbot_pin import InvalidArgumentError
-    from jumpbot_pin.controller import LandingSettings
+    from jumpbot_pin.control import LandingSettings
 
     with pytest.raises(InvalidArgumentError):
         LandingSettings(**settings)
@@ -67,7 +68,7 @@ def test_bad_landing_settings_are_refused(settings):
 
 def test_bad_gains_are_refused():
     from jumpbot_pin import InvalidArgumentError
-    from jumpbot_pin.controller import JointPD
+    from jumpbot_pin.control import JointPD
 
     with pytest.raises(InvalidArgumentError):
         TrackingGains(kp=-1.0)

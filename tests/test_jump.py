@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jumpbot_pin.controller import JointPD, JumpController
+from jumpbot_pin.control import JointPD, JumpController
 from jumpbot_pin.jump import run_jump
 from jumpbot_pin.simulation import simulate
-from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+from jumpbot_pin.planning import JumpTarget, plan_push_off
 
 G = 9.81
 

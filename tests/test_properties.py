@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import jumpbot_pin
+from support.oracles import ground_dynamics
 
 ROBOT = jumpbot_pin.load()  # hypothesis does not mix with function-scoped fixtures; loading is pure
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True)
@@ -70,7 +71,7 @@ def test_air_model_properties(state, tau):
 def test_ground_model_properties(state, tau):
     q, v = state
     _check_model(ROBOT.ground, q, v, tau)
-    acc, force = ROBOT.ground_dynamics(q, v, tau)
+    acc, force = ground_dynamics(ROBOT, q, v, tau)
     assert np.all(np.isfinite(acc)) and np.all(np.isfinite(force))
 
 

@@ -378,7 +378,7 @@ def test_bad_controller_output_names_the_time(robot, output):
 
 def test_a_run_that_makes_no_progress_is_stopped_with_an_error(robot, monkeypatch):
     """The step budget is a real guard: shrunk to nothing, an ordinary run must end in SimulationError."""
-    from jumpbot_pin.simulation import hybrid
+    from jumpbot_pin.simulation import simulator as hybrid
 
     monkeypatch.setattr(hybrid, "_MAX_STEPS_PER_SAMPLE", 1e-4)
     q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
@@ -403,8 +403,8 @@ def test_controller_output_must_be_three_real_numbers(robot, output):
 
 def test_random_drops_and_pushes_end_with_a_result_or_a_clear_error(robot):
     """Robustness: messy contacts (slips, bounces, falls) never hang or return non-finite numbers."""
-    from jumpbot_pin.controller import JumpController
-    from jumpbot_pin.trajectory import JumpTarget, plan_push_off
+    from jumpbot_pin.control import JumpController
+    from jumpbot_pin.planning import JumpTarget, plan_push_off
 
     plan = plan_push_off(robot, JumpTarget(height=0.05))
     rng = np.random.default_rng(7)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from jumpbot_pin.summary import flat_foot_angle, link_table, model_summary, standing_pose
+from jumpbot_pin.output.model_summary import flat_foot_angle, link_table, model_summary, standing_pose
 
 
 def test_standing_pose_puts_the_heel_on_the_floor_and_the_shank_upright(robot):

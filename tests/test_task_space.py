@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from jumpbot_pin import InvalidArgumentError
-from jumpbot_pin.task_space import GroundTaskSolver, balance_gains
+from jumpbot_pin.dynamics.task_space import GroundTaskSolver, balance_gains
 
 
 def test_solution_realises_the_tasks_and_needs_no_hinge_torque(robot, rng):

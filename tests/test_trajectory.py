@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from jumpbot_pin import InfeasibleJumpError, InvalidArgumentError
-from jumpbot_pin.trajectory import JumpPlanningError, JumpTarget, Quintic, plan_push_off
+from jumpbot_pin.planning import JumpPlanningError, JumpTarget, Quintic, plan_push_off
 
 G = 9.81
 

@@ -19,9 +19,9 @@ import pytest
 import umsgpack
 
 import jumpbot_pin
-from jumpbot_pin import viewer as jv
+from jumpbot_pin.output import viewer as jv
 from jumpbot_pin.errors import InvalidArgumentError, JumpbotError
-from jumpbot_pin.viewer import JumpViewer, ViewerError, record_html, screenshot_html
+from jumpbot_pin.output.viewer import JumpViewer, ViewerError, record_html, screenshot_html
 
 
 @dataclass

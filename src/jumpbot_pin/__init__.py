@@ -8,31 +8,48 @@ Quick start::
     robot.air.mass_matrix(q), robot.air.com(q)
 """
 
-from .controller import JointPD, JumpController, LandingSettings, PartitionedComputedTorque, TrackingGains
-from .description import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
-from .errors import (
-    DescriptionError,
-    InfeasibleJumpError,
-    InvalidArgumentError,
-    JumpbotError,
-    SimulationError,
+from . import compat
+from .control import (
+    JointPD,
+    JumpController,
+    JumpMode,
+    LandingSettings,
+    PartitionedComputedTorque,
+    TrackingGains,
 )
-from .jump import JumpOutcome, run_jump
-from .model import JointLimits, PlanarModel
-from .partition import PartitionedDynamics, partition, partition_terms, passive_acceleration
-from .robot import (
+from .description import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
+from .dynamics import (
     ACTUATED_JOINTS,
     AIR_JOINTS,
     CONTACT_POINTS,
     AirModel,
     GroundModel,
+    JointLimits,
     Jumpbot,
     LinkPose,
+    PartitionedDynamics,
+    Phase,
+    PlanarModel,
     load,
     load_planar,
+    partition,
+    partition_terms,
+    passive_acceleration,
 )
+from .errors import (
+    DescriptionError,
+    InfeasibleJumpError,
+    InvalidArgumentError,
+    JumpbotError,
+    JumpPlanningError,
+    SimulationError,
+    ViewerError,
+)
+from .jump import JumpMetrics, JumpOutcome, run_jump
+from .planning import JumpTarget, PushOffPlan, plan_push_off
 from .simulation import Event, SimulationResult, simulate
-from .trajectory import JumpPlanningError, JumpTarget, PushOffPlan, plan_push_off
+
+compat.install()
 
 __version__ = "0.1.0"
 
@@ -46,6 +63,8 @@ __all__ = [
     "Event",
     "JointPD",
     "JumpController",
+    "JumpMetrics",
+    "JumpMode",
     "JumpOutcome",
     "JumpPlanningError",
     "JumpTarget",
@@ -63,9 +82,11 @@ __all__ = [
     "JumpbotError",
     "LinkPose",
     "PartitionedDynamics",
+    "Phase",
     "PlanarModel",
     "RobotDescription",
     "SimulationError",
+    "ViewerError",
     "load",
     "load_description",
     "load_planar",

@@ -10,15 +10,11 @@ Testable in-process: ``main(["jump", "--height", "0.1", "--out", "out"])`` retur
 from __future__ import annotations
 
 import argparse
-import csv
-import json
 import math
 import os
 import sys
 import time
 from pathlib import Path
-
-import numpy as np
 
 from .errors import InfeasibleJumpError, InvalidArgumentError, JumpbotError
 
@@ -162,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _target(args):
-    from .trajectory import GRAVITY, JumpTarget
+    from .dynamics.jumpbot import GRAVITY
+    from .planning.target import JumpTarget
 
     if args.takeoff_velocity is not None:
         height = args.takeoff_velocity**2 / (2 * GRAVITY)
@@ -172,16 +169,16 @@ def _target(args):
 
 
 def _model() -> int:
-    from .robot import load
-    from .summary import model_summary
+    from .dynamics.jumpbot import load
+    from .output.model_summary import model_summary
 
     print(model_summary(load()))
     return 0
 
 
 def _plan(args) -> int:
-    from .robot import load
-    from .trajectory import plan_push_off
+    from .dynamics.jumpbot import load
+    from .planning.feasibility import plan_push_off
 
     robot = load()
     target = _target(args)
@@ -226,8 +223,9 @@ def _progress_bar(mode: str, t_final: float):
 
 
 def _jump(args) -> int:
-    from .jump import run_jump
-    from .robot import load
+    from .dynamics.jumpbot import load
+    from .jump.run import run_jump
+    from .output.files import write_csv, write_summary
 
     out: Path = args.out
     _check_writable(out)
@@ -249,25 +247,24 @@ def _jump(args) -> int:
     finally:
         if bar is not None:
             bar.close()
-    result, summary = outcome.result, outcome.summary
+    result, metrics = outcome.result, outcome.metrics
     result.save(out / "trajectory.npz")
-    _write_csv(result, out / "trajectory.csv")
+    write_csv(result, out / "trajectory.csv")
     written = ["summary.json", "trajectory.npz", "trajectory.csv"]
     if not args.no_plots:
-        from .plots import save_jump_figures
+        from .output.plots import save_jump_figures
 
         save_jump_figures(robot, result, out, plan=outcome.plan)
         written += ["configurations.png", "com.png", "signals.png"]
     if args.html is not None:
-        from .viewer import record_html
+        from .output.viewer import record_html
 
         record_html(robot, result, args.html)
-    summary["total_wall_time_s"] = time.perf_counter() - start
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    write_summary(metrics, out / "summary.json", total_wall_time=time.perf_counter() - start)
     if args.quiet:
         print(out)
     else:
-        print(_human_summary(summary, out, written, args.html))
+        print(_human_summary(metrics, out, written, args.html))
     if args.view:
         _view(robot, result)
     return 0
@@ -275,7 +272,7 @@ def _jump(args) -> int:
 
 def _view(robot, result) -> None:
     """Live MeshCat viewer: interactive, a looping animation until Enter; otherwise the jump played once."""
-    from .viewer import JumpViewer
+    from .output.viewer import JumpViewer
 
     with JumpViewer(robot) as viewer:
         try:
@@ -290,56 +287,28 @@ def _view(robot, result) -> None:
             pass
 
 
-def _write_csv(result, path: Path) -> None:
-    header = (
-        ["t_s", "phase"]
-        + [f"q{i}" for i in range(1, 7)]
-        + [f"v{i}" for i in range(1, 7)]
-        + [
-            "tau_ankle_Nm",
-            "tau_knee_Nm",
-            "tau_hip_Nm",
-            "grf_x_N",
-            "grf_z_N",
-            "com_x_m",
-            "com_z_m",
-            "com_vx_mps",
-            "com_vz_mps",
-            "zmp_x_m",
-        ]
-    )
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(header)
-        numbers = np.column_stack(
-            [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
-        )
-        for tk, phase, row in zip(result.t, result.phase, numbers, strict=True):
-            writer.writerow([repr(float(tk)), str(phase)] + [repr(float(x)) for x in row])
-
-
 def _fmt(value, unit: str, digits: int = 3) -> str:
     return "—" if value is None else f"{value:.{digits}f} {unit}"
 
 
-def _human_summary(s: dict, out: Path, written: list[str], html: Path | None) -> str:
-    peak = ", ".join(f"{k} {v:.1f}" for k, v in s["peak_torque_Nm"].items())
+def _human_summary(m, out: Path, written: list[str], html: Path | None) -> str:
+    """The printed summary of a jump's :class:`~jumpbot_pin.jump.JumpMetrics`."""
+    peak = ", ".join(f"{k} {v:.1f}" for k, v in m.peak_torque_Nm.items())
+    error = m.push_off_tracking_error_rad
     lines = [
-        f"vertical jump, target {s['target_height_m']:.3f} m, push-off {s['push_off_duration_s']:.3f} s",
-        f"  jump height      {_fmt(s['jump_height_m'], 'm', 4)}  (apex COG − lift-off COG)",
-        f"  lift-off         {_fmt(s['liftoff_time_s'], 's')}   take-off velocity "
-        f"{_fmt(s['takeoff_velocity_mps'], 'm/s')}",
-        f"  touchdown        {_fmt(s['touchdown_time_s'], 's')}   "
-        f"flight time {_fmt(s['flight_time_s'], 's')}",
-        f"  peak torque      {peak} N m (limit {s['torque_limit_Nm']:.0f}; clipped samples "
-        f"{s['torque_limit_hits']})",
-        f"  push-off error   rms {_fmt(s['push_off_tracking_error_rad']['rms'], 'rad', 5)}, "
-        f"max {_fmt(s['push_off_tracking_error_rad']['max'], 'rad', 5)}",
-        f"  ground reaction  max {s['max_grf_N']:.1f} N, friction ratio max {s['max_friction_ratio']:.3f} "
-        f"(mu {s['friction_coefficient']})",
-        f"  COG drift in x   {1000 * s['com_drift_x_m']:.1f} mm",
-        f"  landed {'yes' if s['landed'] else 'no'}, fell {'yes' if s['fell'] else 'no'}; "
-        f"simulated {s['end_time_s']:.2f} s in {s['wall_time_s']:.2f} s wall",
+        f"vertical jump, target {m.target_height_m:.3f} m, push-off {m.push_off_duration_s:.3f} s",
+        f"  jump height      {_fmt(m.jump_height_m, 'm', 4)}  (apex COG − lift-off COG)",
+        f"  lift-off         {_fmt(m.liftoff_time_s, 's')}   take-off velocity "
+        f"{_fmt(m.takeoff_velocity_mps, 'm/s')}",
+        f"  touchdown        {_fmt(m.touchdown_time_s, 's')}   flight time {_fmt(m.flight_time_s, 's')}",
+        f"  peak torque      {peak} N m (limit {m.torque_limit_Nm:.0f}; clipped samples "
+        f"{m.torque_limit_hits})",
+        f"  push-off error   rms {_fmt(error.rms, 'rad', 5)}, max {_fmt(error.max, 'rad', 5)}",
+        f"  ground reaction  max {m.max_grf_N:.1f} N, friction ratio max {m.max_friction_ratio:.3f} "
+        f"(mu {m.friction_coefficient})",
+        f"  COG drift in x   {1000 * m.com_drift_x_m:.1f} mm",
+        f"  landed {'yes' if m.landed else 'no'}, fell {'yes' if m.fell else 'no'}; "
+        f"simulated {m.end_time_s:.2f} s in {m.wall_time_s:.2f} s wall",
         f"outputs in {out}/: " + ", ".join(written),
     ]
     if html is not None:

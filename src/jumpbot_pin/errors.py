@@ -14,6 +14,8 @@ __all__ = [
     "InvalidArgumentError",
     "InfeasibleJumpError",
     "SimulationError",
+    "JumpPlanningError",
+    "ViewerError",
 ]
 
 
@@ -101,3 +103,30 @@ class SimulationError(JumpbotError):
         self.problem = problem
         where = "" if time is None else f" at t = {time:.6f} s"
         super().__init__(f"simulation{where}: {problem}")
+
+
+class JumpPlanningError(JumpbotError):
+    """The desired push-off motion breaks a constraint other than torque (joint limit, heel, profile).
+
+    Attributes:
+        constraint: which constraint ("joint_limit", "heel", "speed", "profile", "pose").
+        problem: what is wrong. time: time along the push-off, s (None when not tied to a time).
+    """
+
+    def __init__(self, constraint: str, problem: str, time: float | None = None) -> None:
+        self.constraint = constraint
+        self.problem = problem
+        self.time = time
+        super().__init__(problem if time is None else f"{problem} (at t = {time:.3f} s of the push-off)")
+
+
+class ViewerError(JumpbotError):
+    """The viewer cannot do what was asked (no server answered, no browser, a render failed).
+
+    Attributes:
+        problem: short description of what went wrong.
+    """
+
+    def __init__(self, problem: str) -> None:
+        self.problem = problem
+        super().__init__(problem)

@@ -4,8 +4,9 @@ result = simulate(robot, controller, q0, v0, t_final)
 result.t, result.q, result.grf, result.zmp, result.events
 """
 
-from .hybrid import Controller, simulate
-from .integrator import DormandPrince
+from ..control.protocol import Controller
+from ..numerics import DormandPrince
 from .result import EVENT_KINDS, Event, SimulationResult
+from .simulator import simulate
 
 __all__ = ["EVENT_KINDS", "Controller", "DormandPrince", "Event", "SimulationResult", "simulate"]

@@ -115,6 +115,13 @@ class SimulationResult:
         found = self.events_of(kind)
         return found[0] if found else None
 
+    def events_json(self) -> list[dict]:
+        """The events as JSON values: ``[{"time_s": t, "kind": kind, "details": {...}}, ...]``."""
+        return [
+            {"time_s": float(e.time), "kind": str(e.kind), "details": to_json_compatible(e.details)}
+            for e in self.events
+        ]
+
     @property
     def end_reason(self) -> str:
         """Why the run ended: "t_final" or the kind of the event that stopped it."""

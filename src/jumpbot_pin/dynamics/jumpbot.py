@@ -21,22 +21,23 @@ up; the robot leaves the ground when Fz stops being positive.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_vector
-from .description import JUMPBOT_LINKS, RobotDescription, load_description
-from .errors import DescriptionError, InvalidArgumentError
-from .model import PlanarModel
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-_XZ = [0, 2]
+from ..checks import as_vector
+from ..description import JUMPBOT_LINKS, RobotDescription, load_description
+from ..errors import DescriptionError, InvalidArgumentError
+from .contact import TipContact, pad_ground_state
+from .planar_model import PlanarModel
 
 __all__ = [
     "ACTUATED_JOINTS",
     "AIR_JOINTS",
+    "GRAVITY",
+    "Phase",
     "CONTACT_POINTS",
     "AirModel",
     "GroundModel",
@@ -45,6 +46,20 @@ __all__ = [
     "load",
     "load_planar",
 ]
+
+#: Magnitude of gravity, m/s²: Pinocchio's standard gravity, that of every model built from a URDF here.
+GRAVITY = float(np.linalg.norm(pin.Model().gravity.linear))
+
+
+class Phase(StrEnum):
+    """Which model describes the robot: ``GROUND`` (4 DOF, tip pinned) or ``AIR`` (6 DOF).
+
+    A :class:`str` enum: ``Phase.GROUND == "ground"``, the value saved in logs.
+    """
+
+    GROUND = "ground"
+    AIR = "air"
+
 
 #: Coordinates of the air model, q1..q6.
 AIR_JOINTS = ("tip_x", "tip_z", "toe", "ankle", "knee", "hip")
@@ -193,9 +208,9 @@ class Jumpbot:
         self.air._setup_links(self.link_lengths)
         self.torque_limit = self.air.limits.effort[self.air.actuated_indices].copy()
         self.mass = self.air.total_mass
-        self._tip = self.air.frame_id("foot_tip")
-        self._zero_air = np.zeros(6)
-        self._zero_air.setflags(write=False)
+        #: magnitude of the models' gravity (along −z), m/s²
+        self.gravity = float(-air_pin.gravity.linear[2])
+        self._contact = self.contact()
 
     @staticmethod
     def _read_lengths(description: RobotDescription) -> dict[str, float]:
@@ -218,9 +233,9 @@ class Jumpbot:
         q_ground = as_vector(q_ground, 4, "q_ground")
         v_ground = as_vector(v_ground, 4, "v_ground")
         pivot = as_vector(pivot, 2, "pivot")
-        return np.concatenate([pivot, q_ground]), np.concatenate([np.zeros(2), v_ground])
+        return pad_ground_state(q_ground, v_ground, pivot)
 
-    # -- contact -------------------------------------------------------------------------------------
+    # -- contact (see dynamics/contact.py) -----------------------------------------------------------
     def ground_reaction(self, q, v, tau, pivot=(0.0, 0.0)) -> np.ndarray:
         """Force of the floor on the foot tip, (Fx, Fz) in N, for a ground-model state.
 
@@ -238,50 +253,8 @@ class Jumpbot:
         v = as_vector(v, 4, "v")
         tau = as_vector(tau, 3, "tau")
         q_air, v_air = self.air_state(q, v, pivot)
-        return self._constrained_dynamics(q_air, v_air, tau)[1]
+        return self._contact.constrained_dynamics(q_air, v_air, tau)[1]
 
-    def constrained_acceleration(self, q, v, tau, pivot=(0.0, 0.0)) -> np.ndarray:
-        """Air-model acceleration (6,) with the foot tip held on the floor (its first two entries are 0)."""
-        q = as_vector(q, 4, "q")
-        v = as_vector(v, 4, "v")
-        tau = as_vector(tau, 3, "tau")
-        q_air, v_air = self.air_state(q, v, pivot)
-        return self._constrained_dynamics(q_air, v_air, tau)[0]
-
-    def _constrained_dynamics(self, q_air, v_air, tau) -> tuple[np.ndarray, np.ndarray]:
-        model, data = self.air.model, self.air.data
-        # γ = J̇ q̇ of the tip (x, z rows), then the tip Jacobian (x, z rows), both world-aligned
-        pin.forwardKinematics(model, data, q_air, v_air, self._zero_air)
-        drift = pin.getFrameClassicalAcceleration(model, data, self._tip, _LWA).linear[_XZ]
-        jac = pin.computeFrameJacobian(model, data, q_air, self._tip, _LWA)[_XZ]
-        full = np.zeros(6)
-        full[self.air._act_index] = tau
-        acc = pin.forwardDynamics(model, data, q_air, v_air, full, jac, drift, 0.0)
-        return acc, np.array(data.lambda_c)
-
-    def ground_dynamics(self, q, v, tau) -> tuple[np.ndarray, np.ndarray]:
-        """Ground-model acceleration (4,) and ground reaction (2,) N, the fast way (ABA + RNEA).
-
-        q̈ from the articulated body algorithm on the 4-DOF model; the reaction is the first two rows of
-        the air model's inverse dynamics at (q, q̇, q̈) with the tip at rest, RNEA: F = (H q̈ + C + g)[0:2].
-        Equal to :meth:`ground_reaction` to round-off (tested).
-        """
-        q = as_vector(q, 4, "q")
-        v = as_vector(v, 4, "v")
-        tau = as_vector(tau, 3, "tau")
-        full = np.zeros(4)
-        full[self.ground._act_index] = tau
-        acc = pin.aba(self.ground.model, self.ground.data, q, v, full)
-        q_air = np.zeros(6)
-        q_air[2:] = q
-        v_air = np.zeros(6)
-        v_air[2:] = v
-        a_air = np.zeros(6)
-        a_air[2:] = acc
-        force = pin.rnea(self.air.model, self.air.data, q_air, v_air, a_air)[:2]
-        return acc, force
-
-    # -- impact --------------------------------------------------------------------------------------
     def impact(self, q_air, v_air) -> np.ndarray:
         """Velocity after a plastic foot-tip impact, Eq. (2) with S of Eq. (3); (6,).
 
@@ -293,13 +266,13 @@ class Jumpbot:
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return v_air + self._impact(q_air, v_air)[0]
+        return v_air + self._contact.impact(q_air, v_air)[0]
 
     def impact_velocity_change(self, q_air, v_air) -> np.ndarray:
         """Δq̇ of Eq. (2), (6,)."""
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return self._impact(q_air, v_air)[0]
+        return self._contact.impact(q_air, v_air)[0]
 
     def impact_impulse(self, q_air, v_air) -> np.ndarray:
         """Impulse of the floor on the foot tip during a plastic impact, (Px, Pz) in N s.
@@ -308,23 +281,11 @@ class Jumpbot:
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return self._impact(q_air, v_air)[1]
+        return self._contact.impact(q_air, v_air)[1]
 
-    def _impact(self, q_air: np.ndarray, v_air: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(Δq̇ (6,), P (2,)) of Eq. (2) for checked inputs.
-
-        S is the (x, z) rows of the foot-tip Jacobian (equal to Eq. 3's constant S for this tree, tested);
-        H⁻¹ comes from ``pin.computeMinverse`` and the 2 x 2 system S H⁻¹ Sᵀ P = Δv is solved in closed form.
-        """
-        model, data = self.air.model, self.air.data
-        Hinv = pin.computeMinverse(model, data, q_air)
-        S = pin.computeFrameJacobian(model, data, q_air, self._tip, _LWA)[_XZ]
-        Hinv_St = Hinv @ S.T
-        (a, b), (c, d) = (S @ Hinv_St).tolist()
-        dvx, dvz = (-(S @ v_air)).tolist()
-        det = a * d - b * c
-        impulse = np.array([(d * dvx - b * dvz) / det, (a * dvz - c * dvx) / det])
-        return Hinv_St @ impulse, impulse
+    def contact(self) -> TipContact:
+        """A new :class:`~jumpbot_pin.dynamics.contact.TipContact` with its own data (for loops)."""
+        return TipContact(self.air.model, self.air.actuated_indices)
 
     def __repr__(self) -> str:
         return f"Jumpbot(mass={self.mass:.3f} kg, source={self.description.source!r})"

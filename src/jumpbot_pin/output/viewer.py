@@ -57,9 +57,9 @@ with warnings.catch_warnings():
     from meshcat.animation import Animation, AnimationFrameVisualizer
     from pinocchio.visualize import MeshcatVisualizer
 
-from ._checks import as_positive, as_vector
-from .description import DEFAULT_URDF
-from .errors import InvalidArgumentError, JumpbotError
+from ..checks import as_positive, as_vector
+from ..description import DEFAULT_URDF
+from ..errors import InvalidArgumentError, ViewerError
 
 __all__ = [
     "AIR_COLOUR",
@@ -88,18 +88,6 @@ _HEAD_LENGTH = 0.045
 _FIELD_OF_VIEW = 30.0  # vertical, degrees
 _FRONT = -0.05  # y of the markers, in front of the robot's links (as seen by the side camera), m
 _ASPECT = 16.0 / 9.0  # assumed page aspect when framing the camera
-
-
-class ViewerError(JumpbotError):
-    """The viewer cannot do what was asked (no server answered, no browser, a render failed).
-
-    Attributes:
-        problem: short description of what went wrong.
-    """
-
-    def __init__(self, problem: str) -> None:
-        self.problem = problem
-        super().__init__(problem)
 
 
 # -- results ------------------------------------------------------------------------------------------

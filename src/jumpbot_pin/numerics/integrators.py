@@ -1,4 +1,4 @@
-"""Dormand–Prince 5(4) Runge–Kutta steps with an embedded error estimate and a 4th-order dense output.
+"""Runge–Kutta steps: Dormand–Prince 5(4) with error estimate and dense output; classical RK4 for q̈ = f.
 
 The hybrid simulator drives the steps itself (it chooses where steps end: control samples, log times,
 events), so this module holds only the tableau and the three operations it needs, written for small
@@ -21,7 +21,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["DormandPrince", "ORDER"]
+__all__ = ["DormandPrince", "ORDER", "rk4_second_order_step"]
 
 #: Order of the error estimate's lower solution + 1: the step-size exponent is −1/ORDER.
 ORDER = 5
@@ -118,3 +118,24 @@ class DormandPrince:
             factor = 0.9 * err ** (-1.0 / ORDER)
         factor = min(max(factor, 0.2), 1.0 if after_reject else 10.0)
         return h * factor
+
+
+def rk4_second_order_step(
+    acceleration: Callable[[float, np.ndarray, np.ndarray], np.ndarray],
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    h: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One classical Runge–Kutta step of q̇ = v, v̇ = a(t, q, v) from (t, q, v) over h; returns (q₁, v₁).
+
+    k₁ = (v, a(t, q, v)),  k₂ = k(t + h/2, · + h/2 k₁),  k₃ = k(t + h/2, · + h/2 k₂),  k₄ = k(t + h, · + h k₃)
+    (q₁, v₁) = (q, v) + h/6 (k₁ + 2 k₂ + 2 k₃ + k₄)
+    """
+    k1q, k1v = v, acceleration(t, q, v)
+    k2q, k2v = v + 0.5 * h * k1v, acceleration(t + 0.5 * h, q + 0.5 * h * k1q, v + 0.5 * h * k1v)
+    k3q, k3v = v + 0.5 * h * k2v, acceleration(t + 0.5 * h, q + 0.5 * h * k2q, v + 0.5 * h * k2v)
+    k4q, k4v = v + h * k3v, acceleration(t + h, q + h * k3q, v + h * k3v)
+    q1 = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+    v1 = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return q1, v1

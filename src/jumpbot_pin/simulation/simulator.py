@@ -41,16 +41,14 @@ import numpy as np
 import pinocchio as pin
 from scipy.optimize import brentq
 
-from .._checks import as_positive, as_real_array, as_vector
+from ..checks import as_positive, as_real_array, as_vector
+from ..control.protocol import Controller, reset_controller
+from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot, Phase
 from ..errors import InvalidArgumentError, SimulationError
-from ..robot import AIR_JOINTS, Jumpbot
-from .integrator import DormandPrince
+from ..numerics import DormandPrince
 from .result import EVENT_KINDS, Event, SimulationResult
 
 __all__ = ["simulate", "Controller"]
-
-#: controller(t, phase, q, v) → τ: time (s), "ground" or "air", air coordinates (6,), rates (6,) → (3,) N m.
-Controller = Callable[[float, str, np.ndarray, np.ndarray], np.ndarray]
 
 _HEEL = "heel"
 _FALL_POINTS = ("ankle_point", "knee_point", "hip_point", "trunk_top")
@@ -482,6 +480,7 @@ class _Hybrid:
         next_progress = 0.0
         h = min(1e-4, 1.0 / self.rate)
         self.pivot = q0[:2].copy()
+        reset_controller(self.controller, 0.0, Phase(phase), q0.copy(), v0.copy())
         if phase == "ground":
             y = np.concatenate((q0[2:], v0[2:]))
         else:

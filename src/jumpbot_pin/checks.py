@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -10,6 +11,11 @@ from .errors import InvalidArgumentError
 
 _NUMERIC_KINDS = frozenset("fiu")
 _FLOAT64 = np.dtype(np.float64)  # native byte order
+
+
+def is_real(value) -> bool:
+    """A real number (int, float, numpy scalar), not a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 def as_real_array(value, name: str, expected: str) -> np.ndarray:

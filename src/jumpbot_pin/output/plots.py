@@ -11,7 +11,8 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .robot import ACTUATED_JOINTS, JUMPBOT_LINKS, Jumpbot
+from ..description import JUMPBOT_LINKS
+from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot
 
 __all__ = ["LINK_COLOURS", "configuration_figure", "com_figure", "signals_figure", "save_jump_figures"]
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .description import JUMPBOT_LINKS
-from .robot import Jumpbot
+from ..description import JUMPBOT_LINKS
+from ..dynamics.jumpbot import Jumpbot
 
 __all__ = ["flat_foot_angle", "standing_pose", "link_table", "model_summary"]
 

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._checks import as_real_array, as_vector
-from .errors import InvalidArgumentError
+from ..checks import as_real_array, as_vector
+from ..errors import InvalidArgumentError
 
 __all__ = ["partition", "PartitionedDynamics", "passive_acceleration"]
 

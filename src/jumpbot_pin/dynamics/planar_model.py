@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_vector
-from .errors import InvalidArgumentError
+from ..checks import as_vector
+from ..errors import InvalidArgumentError
 
 __all__ = ["PlanarModel", "JointLimits"]
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import DescriptionError
+from ..errors import DescriptionError
 
 __all__ = [
     "DEFAULT_URDF",
@@ -34,10 +34,10 @@ __all__ = [
 def _find_default_urdf() -> Path:
     """The shipped ``robot/jumpbot.urdf``: beside the sources in a checkout, inside the package in a wheel."""
     here = Path(__file__).resolve().parent
-    for candidate in (here / "data" / "jumpbot.urdf", here.parents[1] / "robot" / "jumpbot.urdf"):
+    for candidate in (here / "jumpbot.urdf", here.parents[2] / "robot" / "jumpbot.urdf"):
         if candidate.is_file():
             return candidate
-    return here.parents[1] / "robot" / "jumpbot.urdf"
+    return here.parents[2] / "robot" / "jumpbot.urdf"
 
 
 #: The shipped description of the jumping robot (``robot/jumpbot.urdf`` of the repository).

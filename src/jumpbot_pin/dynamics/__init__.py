@@ -1,0 +1,46 @@
+"""Dynamics of the planar robot: the two models (air 6 DOF, ground 4 DOF), contact and impact (Eq. 2),
+partitioned dynamics (Eqs. 4-8) and the COG/trunk task solver.
+"""
+
+from .contact import TipContact, pad_ground_state
+from .jumpbot import (
+    ACTUATED_JOINTS,
+    AIR_JOINTS,
+    CONTACT_POINTS,
+    GRAVITY,
+    AirModel,
+    GroundModel,
+    Jumpbot,
+    LinkPose,
+    Phase,
+    load,
+    load_planar,
+)
+from .partition import PartitionedDynamics, partition, partition_terms, passive_acceleration
+from .planar_model import JointLimits, PlanarModel
+from .task_space import GroundTaskSolver, GroundTaskState, balance_gains
+
+__all__ = [
+    "ACTUATED_JOINTS",
+    "AIR_JOINTS",
+    "CONTACT_POINTS",
+    "GRAVITY",
+    "AirModel",
+    "GroundModel",
+    "GroundTaskSolver",
+    "GroundTaskState",
+    "JointLimits",
+    "Jumpbot",
+    "LinkPose",
+    "PartitionedDynamics",
+    "Phase",
+    "PlanarModel",
+    "TipContact",
+    "balance_gains",
+    "load",
+    "load_planar",
+    "pad_ground_state",
+    "partition",
+    "partition_terms",
+    "passive_acceleration",
+]

@@ -1,0 +1,181 @@
+"""The figures of a simulated jump: :class:`JumpMetrics`, read off the plan and the simulation log.
+
+``summary.json`` is :meth:`JumpMetrics.to_json`; every figure is in SI units, its unit in its name.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot, Phase
+from ..planning.push_off import PushOffPlan
+from ..simulation.result import SimulationResult
+
+__all__ = ["JumpMetrics", "TrackingError", "summarize", "REST_SPEED", "REST_WINDOW", "FRICTION_LOAD_SHARE"]
+
+#: A run "ends at rest" when every joint turns slower than this (rad/s) and the COG moves slower than
+#: REST_SPEED[1] m/s over the last REST_WINDOW seconds.
+REST_SPEED = (0.05, 0.01)
+REST_WINDOW = 0.1
+#: Friction ratios are taken where the foot carries at least this share of the robot's weight.
+FRICTION_LOAD_SHARE = 0.05
+
+
+@dataclass(frozen=True)
+class TrackingError:
+    """Push-off joint tracking error, rad: root mean square and largest absolute (None without samples)."""
+
+    rms: float | None
+    max: float | None
+
+
+@dataclass(frozen=True)
+class JumpMetrics:
+    """Figures of one simulated jump (SI units; None where the jump did not get that far).
+
+    Attributes:
+        target_height_m, push_off_duration_s, planned_takeoff_velocity_mps, planned_peak_torque_Nm: the plan
+            (peak torques per actuated joint, {"ankle", "knee", "hip"} → N m).
+        jump_height_m: apex COG height minus COG height at lift-off, the apex from the flight samples as
+            max(z + max(ż, 0)² / 2g) (exact on a ballistic flight between samples).
+        apex_com_height_m, liftoff_com_height_m, liftoff_time_s, touchdown_time_s, flight_time_s,
+            takeoff_velocity_mps: the flight as simulated.
+        peak_torque_Nm: largest applied |τ| per joint; torque_limit_Nm; torque_limit_hits: clipped commands.
+        push_off_tracking_error_rad: :class:`TrackingError` of the joints against the plan.
+        max_grf_N, max_friction_ratio (|Fx|/Fz where Fz ≥ 5 % of the weight), friction_coefficient.
+        com_drift_x_m: largest |x_COG − x_COG(0)|.
+        landed: touched down, did not fall, on the ground at the end and at rest; fell: a fall event.
+        end_time_s; events: the log's events as JSON; wall_time_s, real_time_factor: simulation speed.
+    """
+
+    target_height_m: float
+    push_off_duration_s: float
+    planned_takeoff_velocity_mps: float
+    planned_peak_torque_Nm: dict[str, float]
+    jump_height_m: float | None
+    apex_com_height_m: float | None
+    liftoff_com_height_m: float | None
+    liftoff_time_s: float | None
+    touchdown_time_s: float | None
+    flight_time_s: float | None
+    takeoff_velocity_mps: float | None
+    peak_torque_Nm: dict[str, float]
+    torque_limit_Nm: float
+    torque_limit_hits: int
+    push_off_tracking_error_rad: TrackingError
+    max_grf_N: float
+    max_friction_ratio: float
+    friction_coefficient: float
+    com_drift_x_m: float
+    landed: bool
+    fell: bool
+    end_time_s: float
+    events: list[dict]
+    wall_time_s: float
+    real_time_factor: float | None
+
+    def to_json(self) -> dict:
+        """The figures as plain JSON values, keys in the order above (the content of ``summary.json``)."""
+        return asdict(self)
+
+
+def _flight(result: SimulationResult, g: float) -> dict:
+    """Lift-off, touchdown and apex figures of the first flight (None entries when there is none)."""
+    t = result.t
+    liftoff = result.first_event("liftoff")
+    touchdown = next((e for e in result.events_of("touchdown") if liftoff and e.time > liftoff.time), None)
+    out = dict.fromkeys(
+        ("jump_height_m", "apex_com_height_m", "liftoff_com_height_m", "takeoff_velocity_mps")
+    )
+    out["liftoff_time_s"] = liftoff.time if liftoff else None
+    out["touchdown_time_s"] = touchdown.time if touchdown else None
+    out["flight_time_s"] = (touchdown.time - liftoff.time) if touchdown is not None else None
+    if liftoff is None:
+        return out
+    in_air = result.phase == Phase.AIR
+    k = int(np.searchsorted(t, liftoff.time, side="left"))
+    k = min(max(k, 0), len(t) - 1)
+    air_rows = np.flatnonzero(in_air)
+    first_air = air_rows[air_rows >= k][0] if np.any(air_rows >= k) else k
+    out["liftoff_com_height_m"] = float(result.com[first_air, 1])
+    out["takeoff_velocity_mps"] = float(result.com_velocity[first_air, 1])
+    end = np.searchsorted(t, touchdown.time, side="left") if touchdown is not None else len(t)
+    rows = air_rows[(air_rows >= first_air) & (air_rows <= end)]
+    if rows.size:
+        vz = np.maximum(result.com_velocity[rows, 1], 0.0)
+        out["apex_com_height_m"] = float(np.max(result.com[rows, 1] + vz * vz / (2 * g)))
+        out["jump_height_m"] = out["apex_com_height_m"] - out["liftoff_com_height_m"]
+    return out
+
+
+def _landed(result: SimulationResult, touched_down: bool, fell: bool) -> bool:
+    """Touched down, did not fall, on the ground at the end and at rest over the last REST_WINDOW."""
+    if not touched_down or fell or str(result.phase[-1]) != Phase.GROUND:
+        return False
+    t = result.t
+    recent = t >= t[-1] - REST_WINDOW
+    joint_speed = float(np.max(np.abs(result.v[recent, 2:])))
+    com_speed = float(np.max(np.linalg.norm(result.com_velocity[recent], axis=1)))
+    return joint_speed < REST_SPEED[0] and com_speed < REST_SPEED[1]
+
+
+def _tracking_error(plan: PushOffPlan, result: SimulationResult, liftoff_time: float | None) -> TrackingError:
+    """Joint error against the plan on the ground rows of the push-off, before lift-off."""
+    t = result.t
+    ground_rows = result.phase != Phase.AIR
+    before = t < (liftoff_time if liftoff_time is not None else math.inf)
+    push = (t <= plan.duration) & ground_rows & before
+    if not np.any(push):
+        return TrackingError(rms=None, max=None)
+    errors = np.array([plan.sample(tk)[0][1:] for tk in t[push]]) - result.q[push, 3:]
+    return TrackingError(rms=float(np.sqrt(np.mean(errors**2))), max=float(np.max(np.abs(errors))))
+
+
+def summarize(
+    robot: Jumpbot,
+    plan: PushOffPlan,
+    result: SimulationResult,
+    *,
+    wall_time: float = float("nan"),
+    friction_coefficient: float = 0.8,
+) -> JumpMetrics:
+    """The :class:`JumpMetrics` of a simulated jump (the figures of ``summary.json``)."""
+    g = plan.gravity
+    t = result.t
+    flight = _flight(result, g)
+    load = result.grf[:, 1]
+    loaded = (result.phase != Phase.AIR) & (load > FRICTION_LOAD_SHARE * robot.mass * g)
+    friction_ratio = float(np.max(np.abs(result.grf[loaded, 0]) / load[loaded])) if np.any(loaded) else 0.0
+    fell = bool(result.events_of("fall"))
+    return JumpMetrics(
+        target_height_m=plan.target.height,
+        push_off_duration_s=plan.duration,
+        planned_takeoff_velocity_mps=plan.takeoff_velocity,
+        planned_peak_torque_Nm=dict(zip(ACTUATED_JOINTS, map(float, plan.peak_torque), strict=True)),
+        jump_height_m=flight["jump_height_m"],
+        apex_com_height_m=flight["apex_com_height_m"],
+        liftoff_com_height_m=flight["liftoff_com_height_m"],
+        liftoff_time_s=flight["liftoff_time_s"],
+        touchdown_time_s=flight["touchdown_time_s"],
+        flight_time_s=flight["flight_time_s"],
+        takeoff_velocity_mps=flight["takeoff_velocity_mps"],
+        peak_torque_Nm=dict(
+            zip(ACTUATED_JOINTS, map(float, np.max(np.abs(result.tau), axis=0)), strict=True)
+        ),
+        torque_limit_Nm=float(robot.torque_limit.max()),
+        torque_limit_hits=int(np.sum(result.torque_clips)),
+        push_off_tracking_error_rad=_tracking_error(plan, result, flight["liftoff_time_s"]),
+        max_grf_N=float(np.max(load)),
+        max_friction_ratio=friction_ratio,
+        friction_coefficient=friction_coefficient,
+        com_drift_x_m=float(np.max(np.abs(result.com[:, 0] - result.com[0, 0]))),
+        landed=_landed(result, flight["touchdown_time_s"] is not None, fell),
+        fell=fell,
+        end_time_s=float(t[-1]),
+        events=result.events_json(),
+        wall_time_s=wall_time,
+        real_time_factor=float(t[-1] / wall_time) if wall_time and wall_time > 0 else None,
+    )

@@ -1,0 +1,78 @@
+"""A whole vertical jump: plan the push-off, simulate push-off, flight and landing, and measure the result.
+
+:func:`run_jump` is what ``jumpbot jump`` runs; :func:`~jumpbot_pin.jump.metrics.summarize` turns the log
+into the figures of ``summary.json`` (all SI units).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from ..control.computed_torque import TrackingGains
+from ..control.jump_controller import JumpController, LandingSettings
+from ..dynamics.jumpbot import Jumpbot, Phase
+from ..planning.feasibility import plan_push_off
+from ..planning.push_off import PushOffPlan
+from ..planning.target import JumpTarget
+from ..simulation.result import SimulationResult
+from ..simulation.simulator import simulate
+from .metrics import JumpMetrics, summarize
+
+__all__ = ["JumpOutcome", "run_jump"]
+
+
+@dataclass(frozen=True)
+class JumpOutcome:
+    """A simulated jump.
+
+    Attributes:
+        plan: the desired push-off. result: the simulation log. metrics: its figures (:class:`JumpMetrics`).
+    """
+
+    plan: PushOffPlan
+    result: SimulationResult
+    metrics: JumpMetrics
+
+    @property
+    def summary(self) -> dict:
+        """The figures as the plain dict of ``summary.json`` (a fresh copy of ``metrics.to_json()``)."""
+        return self.metrics.to_json()
+
+
+def run_jump(
+    robot: Jumpbot,
+    target: JumpTarget | None = None,
+    *,
+    t_final: float = 2.0,
+    control_rate: float | None = 1000.0,
+    gains: TrackingGains | None = None,
+    landing: LandingSettings | None = None,
+    friction_coefficient: float = 0.8,
+    progress=None,
+) -> JumpOutcome:
+    """Plan and simulate a vertical jump from the crouch at rest, and summarise it.
+
+    Raises:
+        InfeasibleJumpError: the push-off needs more torque than the motors give (checked before simulating).
+        JumpPlanningError: the push-off breaks another constraint.
+    """
+    target = target or JumpTarget()
+    plan = plan_push_off(robot, target)
+    controller = JumpController(robot, plan, gains=gains, landing=landing)
+    q0, v0 = controller.initial_state
+    start = time.perf_counter()
+    result = simulate(
+        robot,
+        controller,
+        q0,
+        v0,
+        t_final,
+        phase=Phase.GROUND,
+        control_rate=control_rate,
+        friction_coefficient=friction_coefficient,
+        progress=progress,
+    )
+    wall = time.perf_counter() - start
+    metrics = summarize(robot, plan, result, wall_time=wall, friction_coefficient=friction_coefficient)
+    return JumpOutcome(plan=plan, result=result, metrics=metrics)

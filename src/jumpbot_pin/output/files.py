@@ -1,0 +1,52 @@
+"""The files of a jump run: the simulation log as CSV, and ``summary.json``."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..jump.metrics import JumpMetrics
+from ..simulation.result import SimulationResult
+
+__all__ = ["CSV_HEADER", "write_csv", "write_summary"]
+
+#: Columns of ``trajectory.csv``: time, phase, q1..q6, v1..v6, torques, reaction, COG, its velocity, ZMP.
+CSV_HEADER = (
+    ["t_s", "phase"]
+    + [f"q{i}" for i in range(1, 7)]
+    + [f"v{i}" for i in range(1, 7)]
+    + [
+        "tau_ankle_Nm",
+        "tau_knee_Nm",
+        "tau_hip_Nm",
+        "grf_x_N",
+        "grf_z_N",
+        "com_x_m",
+        "com_z_m",
+        "com_vx_mps",
+        "com_vz_mps",
+        "zmp_x_m",
+    ]
+)
+
+
+def write_csv(result: SimulationResult, path: Path) -> None:
+    """One row per log row, floats written with ``repr`` (exact round trip)."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(CSV_HEADER)
+        numbers = np.column_stack(
+            [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
+        )
+        for tk, phase, row in zip(result.t, result.phase, numbers, strict=True):
+            writer.writerow([repr(float(tk)), str(phase)] + [repr(float(x)) for x in row])
+
+
+def write_summary(metrics: JumpMetrics, path: Path, *, total_wall_time: float) -> None:
+    """``summary.json``: :meth:`JumpMetrics.to_json` plus the run's total wall time (s), indented."""
+    summary = metrics.to_json()
+    summary["total_wall_time_s"] = total_wall_time
+    path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
