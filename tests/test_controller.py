@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.oracles import computed_torque
 
 from jumpbot_pin import partition
 from jumpbot_pin.control import PartitionedComputedTorque, TrackingGains
-from support.oracles import computed_torque
 
 
 def _eq9_by_hand(H, C, g, p, q2, v2, q2d, v2d, a2d, kp, kd):

@@ -7,8 +7,8 @@ import pytest
 
 from jumpbot_pin.control import JointPD, JumpController
 from jumpbot_pin.jump import run_jump
-from jumpbot_pin.simulation import simulate
 from jumpbot_pin.planning import JumpTarget, plan_push_off
+from jumpbot_pin.simulation import simulate
 
 G = 9.81
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from support.finite_differences import christoffel_coriolis, fd_jacobian
 
 from jumpbot_pin import CONTACT_POINTS, JUMPBOT_LINKS, InvalidArgumentError
 
 GRAVITY = 9.81
-STEP = 1e-6
 
 
 def _models(robot):
@@ -27,32 +27,16 @@ def _states(model, rng, count=4):
         yield q, v
 
 
-def _fd_jacobian(fun, q, step=STEP):
-    """Central-difference Jacobian of fun: R^n -> R^m at q, (m, n)."""
-    columns = []
-    for k in range(q.size):
-        dq = np.zeros_like(q)
-        dq[k] = step
-        columns.append((np.asarray(fun(q + dq)) - np.asarray(fun(q - dq))) / (2 * step))
-    return np.stack(columns, axis=-1)
-
-
-def _christoffel_c(model, q, v):
-    """C_i = Σ_jk (∂H_ij/∂q_k − ½ ∂H_jk/∂q_i) v_j v_k with ∂H from central differences."""
-    dH = _fd_jacobian(model.mass_matrix, q)  # dH[i, j, k] = ∂H_ij / ∂q_k
-    return np.einsum("ijk,j,k->i", dH, v, v) - 0.5 * np.einsum("jki,j,k->i", dH, v, v)
-
-
 # -- Jacobians -----------------------------------------------------------------------------------------------
 def test_com_jacobian_matches_finite_differences(model, rng):
     for q, _ in _states(model, rng):
-        np.testing.assert_allclose(model.com_jacobian(q), _fd_jacobian(model.com, q), atol=1e-9)
+        np.testing.assert_allclose(model.com_jacobian(q), fd_jacobian(model.com, q), atol=1e-9)
 
 
 @pytest.mark.parametrize("frame", CONTACT_POINTS + JUMPBOT_LINKS)
 def test_frame_jacobian_matches_finite_differences(model, rng, frame):
     for q, _ in _states(model, rng, count=3):
-        fd = _fd_jacobian(lambda x, f=frame: model.frame_position(f, x), q)
+        fd = fd_jacobian(lambda x, f=frame: model.frame_position(f, x), q)
         np.testing.assert_allclose(model.frame_jacobian(frame, q), fd, atol=1e-9)
 
 
@@ -78,7 +62,7 @@ def test_frame_drift_matches_finite_differences(model, rng):
     # J̇ q̇ = d/dε J(q + ε q̇) q̇ at ε = 0.
     for q, v in _states(model, rng, count=3):
         for frame in ("trunk_top", "heel"):
-            fd = _fd_jacobian(
+            fd = fd_jacobian(
                 lambda e, f=frame, q=q, v=v: model.frame_jacobian(f, q + e[0] * v) @ v, np.zeros(1)
             )[:, 0]
             np.testing.assert_allclose(model.frame_drift(frame, q, v), fd, atol=1e-7)
@@ -96,7 +80,7 @@ def test_frame_and_com_velocities_are_jacobian_times_v(model, rng):
 def test_com_acceleration_matches_finite_differences(model, rng):
     for q, v in _states(model, rng, count=3):
         a = rng.normal(size=model.nv)
-        fd = _fd_jacobian(
+        fd = fd_jacobian(
             lambda e, q=q, v=v, a=a: model.com_jacobian(q + e[0] * v + 0.5 * e[0] ** 2 * a) @ (v + e[0] * a),
             np.zeros(1),
         )[:, 0]
@@ -137,7 +121,7 @@ def test_mass_matrix_symmetric_positive_definite(model, rng):
 
 def test_coriolis_matches_christoffel_symbols(model, rng):
     for q, v in _states(model, rng):
-        expected = _christoffel_c(model, q, v)
+        expected = christoffel_coriolis(model.mass_matrix, q, v)
         np.testing.assert_allclose(model.coriolis(q, v), expected, rtol=1e-6, atol=1e-8)
 
 
@@ -151,7 +135,7 @@ def test_coriolis_is_quadratic_in_v(model, rng):
 
 def test_gravity_is_gradient_of_potential_energy(model, rng):
     for q, _ in _states(model, rng):
-        fd = _fd_jacobian(lambda x: np.array([model.potential_energy(x)]), q)[0]
+        fd = fd_jacobian(lambda x: np.array([model.potential_energy(x)]), q)[0]
         np.testing.assert_allclose(model.gravity(q), fd, rtol=1e-7, atol=1e-8)
 
 

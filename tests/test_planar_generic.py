@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from support.finite_differences import christoffel_coriolis, fd_jacobian
 
 import jumpbot_pin
 from jumpbot_pin import DescriptionError, InvalidArgumentError, load_description
@@ -33,16 +34,6 @@ PLANE = (1, 2)  # the double pendulum swings in the y-z plane
 @pytest.fixture(scope="module")
 def pendulum():
     return jumpbot_pin.load_planar(URDF_DIR / "double_pendulum.urdf", plane=PLANE)
-
-
-def _fd(fun, q, step=1e-6):
-    return np.stack(
-        [
-            (np.asarray(fun(q + step * e)) - np.asarray(fun(q - step * e))) / (2 * step)
-            for e in np.eye(q.size)
-        ],
-        axis=-1,
-    )
 
 
 def _states(rng, count=5):
@@ -73,9 +64,9 @@ def test_continuous_variant_is_rejected():
 def test_com_and_frame_jacobians_match_finite_differences(pendulum, rng):
     frames = [f.name for f in pendulum.model.frames if f.name != "universe"]
     for q, _ in _states(rng):
-        np.testing.assert_allclose(pendulum.com_jacobian(q), _fd(pendulum.com, q), atol=1e-9)
+        np.testing.assert_allclose(pendulum.com_jacobian(q), fd_jacobian(pendulum.com, q), atol=1e-9)
         for frame in frames:
-            fd = _fd(lambda x, f=frame: pendulum.frame_position(f, x), q)
+            fd = fd_jacobian(lambda x, f=frame: pendulum.frame_position(f, x), q)
             np.testing.assert_allclose(pendulum.frame_jacobian(frame, q), fd, atol=1e-9, err_msg=frame)
 
 
@@ -88,14 +79,13 @@ def test_com_stays_in_the_plane(pendulum, rng):
 
 def test_coriolis_matches_christoffel_symbols(pendulum, rng):
     for q, v in _states(rng):
-        dH = _fd(pendulum.mass_matrix, q)
-        expected = np.einsum("ijk,j,k->i", dH, v, v) - 0.5 * np.einsum("jki,j,k->i", dH, v, v)
+        expected = christoffel_coriolis(pendulum.mass_matrix, q, v)
         np.testing.assert_allclose(pendulum.coriolis(q, v), expected, rtol=1e-6, atol=1e-9)
 
 
 def test_gravity_is_gradient_of_potential(pendulum, rng):
     for q, _ in _states(rng):
-        fd = _fd(lambda x: np.array([pendulum.potential_energy(x)]), q)[0]
+        fd = fd_jacobian(lambda x: np.array([pendulum.potential_energy(x)]), q)[0]
         np.testing.assert_allclose(pendulum.gravity(q), fd, rtol=1e-7, atol=1e-10)
 
 

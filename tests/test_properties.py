@@ -7,9 +7,9 @@ import pinocchio as pin
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
+from support.oracles import ground_dynamics
 
 import jumpbot_pin
-from support.oracles import ground_dynamics
 
 ROBOT = jumpbot_pin.load()  # hypothesis does not mix with function-scoped fixtures; loading is pure
 SETTINGS = settings(max_examples=60, deadline=None, derandomize=True)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from support.oracles import constrained_acceleration, ground_dynamics
 
 import jumpbot_pin
-from support.oracles import constrained_acceleration, ground_dynamics
 from jumpbot_pin import InvalidArgumentError
 
 GRAVITY_VECTOR = np.array([0.0, -9.81])

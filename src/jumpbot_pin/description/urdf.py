@@ -137,16 +137,37 @@ def load_description(
         source = DEFAULT_URDF
         if required_links is None:
             required_links = JUMPBOT_LINKS
-    required_links = required_links or ()
+    xml, name = _read_text(source)
+    urdf = _parse(xml, name)
+    normal = np.asarray(plane_normal, dtype=float)
+    if normal.shape != (3,) or not np.all(np.isfinite(normal)) or np.linalg.norm(normal) == 0.0:
+        raise DescriptionError(name, f"plane normal must be a non-zero 3-vector, got {plane_normal!r}")
+    normal = normal / np.linalg.norm(normal)
+    links = _check_links(urdf, required_links or ())
+    inertials = {}
+    for link in urdf.robot.links:
+        if link.inertial is not None:
+            inertials[link.name] = _check_inertial(link.name, link.inertial)
+    joints = _check_joints(urdf, links)
+    _check_axes(joints, links, normal)
+    return RobotDescription(
+        source=name, xml=xml, links=links, inertials=inertials, joints=joints, plane_normal=normal
+    )
+
+
+def _read_text(source: str | Path) -> tuple[str, str]:
+    """(URDF text, name for messages) of a path or of URDF text itself."""
     if isinstance(source, str) and source.lstrip().startswith("<"):
-        xml, name = source, "<string>"
-    else:
-        path = Path(source)
-        name = str(path)
-        try:
-            xml = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise DescriptionError(name, f"cannot read the file ({exc.strerror or exc})") from exc
+        return source, "<string>"
+    path = Path(source)
+    try:
+        return path.read_text(encoding="utf-8"), str(path)
+    except OSError as exc:
+        raise DescriptionError(str(path), f"cannot read the file ({exc.strerror or exc})") from exc
+
+
+def _parse(xml: str, name: str):
+    """The yourdfpy URDF of well-formed XML whose root is <robot>."""
     try:
         root = ET.fromstring(xml)
     except ET.ParseError as exc:
@@ -156,7 +177,7 @@ def load_description(
     import yourdfpy  # imported here: it pulls in trimesh and scipy.spatial (about 1 s)
 
     try:
-        urdf = yourdfpy.URDF.load(
+        return yourdfpy.URDF.load(
             io.BytesIO(xml.encode("utf-8")),
             build_scene_graph=False,
             build_collision_scene_graph=False,
@@ -166,11 +187,9 @@ def load_description(
     except Exception as exc:  # yourdfpy raises a variety of types on malformed elements
         raise DescriptionError(name, f"not a valid URDF ({exc})") from exc
 
-    normal = np.asarray(plane_normal, dtype=float)
-    if normal.shape != (3,) or not np.all(np.isfinite(normal)) or np.linalg.norm(normal) == 0.0:
-        raise DescriptionError(name, f"plane normal must be a non-zero 3-vector, got {plane_normal!r}")
-    normal = normal / np.linalg.norm(normal)
 
+def _check_links(urdf, required_links: tuple[str, ...]) -> tuple[str, ...]:
+    """Link names in file order: no duplicates, every required link present."""
     links = tuple(link.name for link in urdf.robot.links)
     if len(set(links)) != len(links):
         dup = next(n for n in links if links.count(n) > 1)
@@ -178,12 +197,11 @@ def load_description(
     for required in required_links:
         if required not in links:
             raise DescriptionError(required, "required link is missing from the description")
+    return links
 
-    inertials = {}
-    for link in urdf.robot.links:
-        if link.inertial is not None:
-            inertials[link.name] = _check_inertial(link.name, link.inertial)
 
+def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
+    """Every joint as :class:`JointInfo`: known links, one parent per link, supported type, sane limits."""
     joints = {}
     children = set()
     for joint in urdf.robot.joints:
@@ -207,11 +225,7 @@ def load_description(
         if info.effort < 0:
             raise DescriptionError(info.name, f"negative effort limit {info.effort}")
         joints[info.name] = info
-
-    _check_axes(joints, links, normal)
-    return RobotDescription(
-        source=name, xml=xml, links=links, inertials=inertials, joints=joints, plane_normal=normal
-    )
+    return joints
 
 
 def _check_inertial(link: str, inertial) -> Inertial:

@@ -1,5 +1,7 @@
-"""Dynamics of the planar robot: the two models (air 6 DOF, ground 4 DOF), contact and impact (Eq. 2),
-partitioned dynamics (Eqs. 4-8) and the COG/trunk task solver.
+"""Dynamics of the planar robot: its two models, contact and impact, partitioned dynamics, task solver.
+
+The air model (6 DOF) and ground model (4 DOF) of one URDF, the tip contact and the impact of Eq. (2),
+the partitioned dynamics of Eqs. (4)-(8) and the COG/trunk task solver.
 """
 
 from .contact import TipContact, pad_ground_state

@@ -31,7 +31,7 @@ _XZ = [0, 2]
 
 
 def pad_ground_state(q_ground: np.ndarray, v_ground: np.ndarray, pivot) -> tuple[np.ndarray, np.ndarray]:
-    """Fresh air-model state (q (6,), v (6,)) of a ground state (4,), (4,) with the tip at rest at ``pivot``."""
+    """Fresh air-model state (q (6,), v (6,)) of a ground state ((4,), (4,)), the tip at rest at ``pivot``."""
     q = np.empty(6)
     q[:2] = pivot
     q[2:] = q_ground

@@ -1,6 +1,6 @@
-"""What a run leaves behind: files (``files``), figures (``plots``), the MeshCat scene and animations
-(``viewer``) and the printed model summary (``model_summary``).
+"""What a run leaves behind: files, figures, the MeshCat scene and animations, the model summary.
 
-Imported module by module (``from jumpbot_pin.output.plots import ...``): matplotlib and MeshCat load only
-when they are used.
+Modules: ``files`` (CSV, ``summary.json``), ``plots`` (Figs. 9-10, signals), ``viewer`` (MeshCat),
+``model_summary`` (``jumpbot model``). Imported module by module (``from jumpbot_pin.output.plots import
+...``): matplotlib and MeshCat load only when they are used.
 """
