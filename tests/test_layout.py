@@ -1,4 +1,4 @@
-"""The package's shape: imports flow one way through its folders; old import paths still work, with a warning."""
+"""The package's shape: imports flow one way through its folders; old import paths still work, warning."""
 
 from __future__ import annotations
 
