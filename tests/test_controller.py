@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from support.oracles import computed_torque
 
-from jumpbot_pin import partition
+from jumpbot_pin import InvalidArgumentError, partition
 from jumpbot_pin.control import PartitionedComputedTorque, TrackingGains
 
 
@@ -76,3 +76,58 @@ def test_bad_gains_are_refused():
         JointPD(lambda t: (np.zeros(3), np.zeros(3)), kp=float("inf"))
     with pytest.raises(InvalidArgumentError):
         JointPD("not callable")
+
+
+def test_reset_starts_each_episode_in_the_phase_it_is_given(robot):
+    from jumpbot_pin import JumpMode, Phase
+    from jumpbot_pin.control import JumpController
+    from jumpbot_pin.planning import JumpTarget, plan_push_off
+
+    controller = JumpController(robot, plan_push_off(robot, JumpTarget(height=0.05)))
+    q, v = controller.initial_state
+    controller.reset(0.0, Phase.GROUND, q, v)
+    tau_push = controller(0.0, Phase.GROUND, q, v)
+    assert controller.mode is JumpMode.PUSH_OFF
+    controller(0.01, Phase.AIR, q, v)
+    assert controller.mode is JumpMode.FLIGHT
+    controller.reset(0.0, Phase.GROUND, q, v)  # a new run: push-off again, the same torque
+    np.testing.assert_array_equal(controller(0.0, Phase.GROUND, q, v), tau_push)
+    assert controller.mode is JumpMode.PUSH_OFF
+    controller.reset(0.0, Phase.AIR, q, v)  # a run that starts in the air is a drop: ground means landing
+    controller(0.0, Phase.GROUND, q, v)
+    assert controller.mode is JumpMode.LANDING and controller.mode == "landing"
+
+
+def test_the_simulator_resets_the_controller_at_the_start_of_each_run(robot):
+    from jumpbot_pin import simulate
+
+    calls = []
+
+    class Recorder:
+        def reset(self, t0, phase, q0, v0):
+            calls.append(("reset", t0, str(phase), q0.tolist()))
+
+        def __call__(self, t, phase, q, v):
+            calls.append(("call", t))
+            return np.zeros(3)
+
+    q0 = [0.0, 0.3, 0.2, 0.0, 0.0, 0.0]
+    simulate(robot, Recorder(), q0, np.zeros(6), 0.003, phase="air", stop_on=())
+    assert calls[0] == ("reset", 0.0, "air", q0)
+    assert [c[0] for c in calls[1:]] == ["call"] * (len(calls) - 1) and len(calls) > 2
+    simulate(robot, lambda t, phase, q, v: np.zeros(3), q0, np.zeros(6), 0.002, phase="air")  # no reset: fine
+
+
+def test_flight_reference_is_the_stopping_profile(robot):
+    from jumpbot_pin import Phase
+    from jumpbot_pin.control import JumpController
+    from jumpbot_pin.planning import JumpTarget, plan_push_off
+
+    controller = JumpController(robot, plan_push_off(robot, JumpTarget(height=0.05)))
+    q, v = controller.initial_state
+    with pytest.raises(InvalidArgumentError):
+        controller.flight_reference(0.0)
+    controller(0.2, Phase.AIR, q, v)
+    qd, vd, ad = controller.flight_reference(0.2)
+    np.testing.assert_allclose(qd, q[3:])  # the profile starts where the joints are, at rest at its end
+    np.testing.assert_allclose(controller.flight_reference(10.0)[1], 0.0, atol=1e-12)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
+
 import numpy as np
 import pytest
 
@@ -109,3 +112,23 @@ def test_a_continuous_controller_jumps_exactly_and_lands(robot):
     assert abs(s["jump_height_m"] - 0.10) < 5e-4
     assert s["push_off_tracking_error_rad"]["max"] < 1e-4  # sampled at 1 kHz it is about 2e-3 rad
     assert s["landed"] and s["torque_limit_hits"] == 0
+
+
+def test_metrics_are_typed_and_their_json_is_the_summary(default_jump):
+    from jumpbot_pin import JumpMetrics
+    from jumpbot_pin.jump import TrackingError
+
+    metrics = default_jump.metrics
+    assert isinstance(metrics, JumpMetrics)
+    assert isinstance(metrics.push_off_tracking_error_rad, TrackingError)
+    summary = metrics.to_json()
+    assert summary == default_jump.summary and summary is not default_jump.summary
+    assert summary["jump_height_m"] == metrics.jump_height_m
+    assert summary["push_off_tracking_error_rad"] == {
+        "rms": metrics.push_off_tracking_error_rad.rms,
+        "max": metrics.push_off_tracking_error_rad.max,
+    }
+    assert json.loads(json.dumps(summary)) == summary  # plain JSON values only
+    assert summary["events"] == default_jump.result.events_json()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        metrics.landed = False
