@@ -11,16 +11,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from PIL import Image
+from support.browser import find_chromium, screenshot_html
 from test_viewer import make_result
 
-from jumpbot_pin.output.viewer import (
-    AIR_COLOUR,
-    GROUND_COLOUR,
-    JumpViewer,
-    find_chromium,
-    record_html,
-    screenshot_html,
-)
+from jumpbot_pin.output.viewer import AIR_COLOUR, GROUND_COLOUR, JumpViewer, record_html
 
 pytestmark = [
     pytest.mark.browser,

@@ -17,11 +17,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import umsgpack
+from support.browser import find_chromium, screenshot_html
 
 import jumpbot_pin
-from jumpbot_pin.output import viewer as jv
 from jumpbot_pin.errors import InvalidArgumentError, JumpbotError
-from jumpbot_pin.output.viewer import JumpViewer, ViewerError, record_html, screenshot_html
+from jumpbot_pin.output.track import Track
+from jumpbot_pin.output.viewer import JumpViewer, ViewerError, record_html
 
 
 @dataclass
@@ -134,7 +135,7 @@ def test_animation_frames_follow_the_result(robot, result, tmp_path):
     # The phase: the ground marker is visible exactly on ground samples, the air marker in the air.
     ground = np.array(tracks["/meshcat/jumpbot/cog/ground"][".visible"])
     air = np.array(tracks["/meshcat/jumpbot/cog/air"][".visible"])
-    index = jv._Track.of(result).frames(fps, speed)
+    index = Track.of(result).frames(fps, speed)
     is_air = result.phase[index] == "air"
     np.testing.assert_array_equal(air, is_air)
     np.testing.assert_array_equal(ground, ~is_air)
@@ -151,7 +152,7 @@ def test_animation_frames_follow_the_result(robot, result, tmp_path):
 
 
 def test_frames_at_fps_and_speed(result):
-    track = jv._Track.of(result)
+    track = Track.of(result)
     np.testing.assert_array_equal(track.frames(40.0, 1.0), np.arange(41))
     slow = track.frames(40.0, 0.25)
     assert len(slow) == 161 and slow[0] == 0 and slow[-1] == 40
@@ -234,7 +235,7 @@ def test_bad_arguments_are_refused(robot, result, tmp_path):
 def test_screenshot_without_a_browser_says_so(robot, result, tmp_path, monkeypatch):
     page = record_html(robot, result, tmp_path / "jump.html")
     monkeypatch.setenv("PATH", str(tmp_path))
-    assert jv.find_chromium() is None
+    assert find_chromium() is None
     with pytest.raises(ViewerError, match="no Chromium"):
         screenshot_html(page, tmp_path / "shot.png")
     with pytest.raises(ViewerError, match="cannot start"):
