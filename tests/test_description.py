@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import xml.etree.ElementTree as ET
 
@@ -11,6 +12,7 @@ import pytest
 
 import jumpbot_pin
 from jumpbot_pin import DEFAULT_URDF, DescriptionError, load_description
+from jumpbot_pin.description import build_model, check_built_model
 
 # Tab. 1 of the paper, typed in from the paper: mass / kg, length / mm, COG (x, z) / mm, inertia / kg mm^2.
 TAB1 = {
@@ -203,6 +205,7 @@ def _edit_link(xml: str, name: str, old: str, new: str) -> str:
     return xml[:start] + block.replace(old, new, 1) + xml[end:]
 
 
+XML_DECLARATION = '<?xml version="1.0"?>'
 BROKEN = {
     "unparseable": (lambda x: x[: len(x) // 2], None),
     "not_a_robot": (lambda x: "<?xml version='1.0'?><model name='x'/>", None),
@@ -236,6 +239,19 @@ BROKEN = {
         "tip_x",
     ),
     "continuous_joint": (lambda x: _edit_joint(x, "hip", 'type="revolute"', 'type="continuous"'), "hip"),
+    "xml_entity": (
+        lambda x: x.replace(
+            '<?xml version="1.0"?>', '<?xml version="1.0"?>\n<!DOCTYPE robot [<!ENTITY m "2.031">]>'
+        ).replace('mass value="2.031"', 'mass value="&m;"'),
+        None,
+    ),
+    "doctype": (
+        lambda x: x.replace('<?xml version="1.0"?>', '<?xml version="1.0"?>\n<!DOCTYPE robot>'),
+        None,
+    ),
+    "missing_joint": (lambda x: re.sub(r'<joint name="knee".*?</joint>', "", x, flags=re.S), "thigh"),
+    "duplicate_joint_name": (lambda x: _edit_joint(x, "hip", 'name="hip"', 'name="knee"'), "knee"),
+    "nan_joint_origin": (lambda x: _edit_joint(x, "knee", 'xyz="0.255 0 0"', 'xyz="nan 0 0"'), "knee"),
     "limits_reversed": (
         lambda x: _edit_joint(x, "knee", 'lower="-0.1" upper="2.6"', 'lower="2.6" upper="-0.1"'),
         "knee",
@@ -278,3 +294,68 @@ def test_description_from_string():
     desc = load_description(URDF_TEXT)
     assert desc.source == "<string>"
     assert set(jumpbot_pin.JUMPBOT_LINKS) <= set(desc.links)
+
+
+# -- what is checked is what Pinocchio builds ----------------------------------------------------------------
+def test_a_moving_body_without_inertia_is_refused_naming_its_joint(tmp_path):
+    path = tmp_path / "massless.urdf"
+    path.write_text(re.sub(r'(<link name="trunk">)\s*<inertial>.*?</inertial>', r"\1", URDF_TEXT, flags=re.S))
+    load_description(path)  # a link without <inertial> is a massless frame, as URDF allows ...
+    with pytest.raises(DescriptionError) as info:
+        jumpbot_pin.load(path)  # ... but the hip then moves nothing: H is singular
+    assert info.value.element == "hip" and "singular" in str(info.value)
+
+
+def test_inertial_without_origin_puts_the_cog_at_the_link_origin(tmp_path, robot):
+    text = _edit_link(URDF_TEXT, "trunk", '<origin xyz="0.1864 0 -0.012" rpy="0 0 0"/>', "")
+    other = jumpbot_pin.load(text)
+    jid = other.air.model.getJointId("hip")
+    np.testing.assert_array_equal(other.air.model.inertias[jid].lever, 0.0)
+    assert other.mass == pytest.approx(robot.mass, rel=1e-15)
+    assert np.linalg.norm(robot.air.model.inertias[jid].lever) > 0.1
+
+
+@pytest.mark.parametrize(
+    "edit",
+    [
+        lambda inertial: dataclasses.replace(inertial, mass=inertial.mass * 1.001),
+        lambda inertial: dataclasses.replace(inertial, com=inertial.com + [0.0, 0.0, 1e-3]),
+        lambda inertial: dataclasses.replace(inertial, inertia=inertial.inertia * 1.01),
+    ],
+)
+def test_the_built_model_is_held_against_the_checked_description(edit):
+    description = load_description()
+    model = build_model(description)  # the shipped description passes its own cross-check
+    check_built_model(description, model)
+    inertials = dict(description.inertials, thigh=edit(description.inertials["thigh"]))
+    with pytest.raises(DescriptionError) as info:
+        check_built_model(dataclasses.replace(description, inertials=inertials), model)
+    assert info.value.element == "thigh"
+
+
+def test_a_moved_joint_is_caught_by_the_cross_check():
+    description = load_description()
+    model = build_model(description)
+    knee = description.joints["knee"]
+    origin = knee.origin.copy()
+    origin[0, 3] += 1e-4
+    joints = dict(description.joints, knee=dataclasses.replace(knee, origin=origin))
+    with pytest.raises(DescriptionError) as info:
+        check_built_model(dataclasses.replace(description, joints=joints), model)
+    assert info.value.element == "knee"
+
+
+def test_pinocchio_parser_noise_stays_off_the_terminal(capfd):
+    description = load_description()
+    unreadable = URDF_TEXT.replace('mass value="2.031"', 'mass value="heavy"')
+    with pytest.raises(
+        DescriptionError
+    ) as info:  # Pinocchio builds a massless trunk: the cross-check sees it
+        build_model(dataclasses.replace(description, xml=unreadable))
+    assert info.value.element == "trunk"
+    twice = _edit_joint(URDF_TEXT, "hip", 'name="hip"', 'name="knee"')
+    with pytest.raises(DescriptionError) as info:  # Pinocchio refuses: its first error line, on one line
+        build_model(dataclasses.replace(description, xml=twice))
+    assert "not unique" in str(info.value) and "\n" not in str(info.value)
+    captured = capfd.readouterr()
+    assert "Error" not in captured.err and "link.cpp" not in captured.err

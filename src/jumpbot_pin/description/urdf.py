@@ -16,6 +16,7 @@ import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
+from xml.parsers import expat
 
 import numpy as np
 
@@ -166,8 +167,31 @@ def _read_text(source: str | Path) -> tuple[str, str]:
         raise DescriptionError(str(path), f"cannot read the file ({exc.strerror or exc})") from exc
 
 
+def _refuse_dtd(xml: str, name: str) -> None:
+    """Refuse a document type declaration or entity: what is checked must be what Pinocchio reads.
+
+    (Pinocchio's URDF parser does not expand entities: a value written as ``&m;`` would be checked here with
+    its value and built there as 0.)
+    """
+    parser = expat.ParserCreate()
+
+    def refuse(*_args):
+        raise DescriptionError(
+            name, "DTDs and XML entities are not supported in a URDF; write the values out"
+        )
+
+    parser.StartDoctypeDeclHandler = refuse
+    parser.EntityDeclHandler = refuse
+    parser.SkippedEntityHandler = refuse
+    try:
+        parser.Parse(xml.encode("utf-8"), True)
+    except expat.ExpatError as exc:
+        raise DescriptionError(name, f"not well-formed XML ({exc})") from exc
+
+
 def _parse(xml: str, name: str):
-    """The yourdfpy URDF of well-formed XML whose root is <robot>."""
+    """The yourdfpy URDF of well-formed XML without a DTD whose root is <robot>."""
+    _refuse_dtd(xml, name)
     try:
         root = ET.fromstring(xml)
     except ET.ParseError as exc:
@@ -206,6 +230,10 @@ def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
     children = set()
     for joint in urdf.robot.joints:
         info = _joint_info(joint)
+        if info.name in joints:
+            raise DescriptionError(info.name, "joint defined more than once")
+        if not np.all(np.isfinite(info.origin)):
+            raise DescriptionError(info.name, "joint origin is not finite")
         for role, link_name in (("parent", info.parent), ("child", info.child)):
             if link_name not in links:
                 raise DescriptionError(info.name, f"{role} link '{link_name}' is not defined")
@@ -225,6 +253,12 @@ def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
         if info.effort < 0:
             raise DescriptionError(info.name, f"negative effort limit {info.effort}")
         joints[info.name] = info
+    roots = [link for link in links if link not in children]
+    if len(roots) != 1:
+        raise DescriptionError(
+            roots[-1],
+            f"link is not connected to the tree: {len(roots)} root links {roots} (a joint is missing)",
+        )
     return joints
 
 
@@ -232,7 +266,9 @@ def _check_inertial(link: str, inertial) -> Inertial:
     mass = float(inertial.mass) if inertial.mass is not None else float("nan")
     if not math.isfinite(mass) or mass <= 0.0:
         raise DescriptionError(link, f"mass must be positive and finite, got {mass}")
-    origin = np.asarray(inertial.origin, dtype=float)
+    origin = (
+        np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=float)
+    )  # URDF default
     inertia_local = np.asarray(inertial.inertia, dtype=float)
     if not np.all(np.isfinite(inertia_local)) or not np.all(np.isfinite(origin)):
         raise DescriptionError(link, "inertia or inertial origin is not finite")

@@ -28,7 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..checks import as_vector
-from ..description import JUMPBOT_LINKS, RobotDescription, load_description
+from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_description
 from ..errors import DescriptionError, InvalidArgumentError
 from .contact import TipContact, pad_ground_state
 from .planar_model import PlanarModel
@@ -184,10 +184,7 @@ class Jumpbot:
 
     def __init__(self, description: RobotDescription) -> None:
         self.description = description
-        try:
-            air_pin = pin.buildModelFromXML(description.xml)
-        except Exception as exc:  # Pinocchio raises RuntimeError / ValueError
-            raise DescriptionError(description.source, f"Pinocchio cannot build the model ({exc})") from exc
+        air_pin = build_model(description)
         names = tuple(air_pin.names[i] for i in range(1, air_pin.njoints))
         if names != AIR_JOINTS:
             raise DescriptionError(
@@ -325,10 +322,7 @@ def load_planar(
         )
     normal = np.cross(np.eye(3)[plane[0]], np.eye(3)[plane[1]])
     description = load_description(path, plane_normal=normal)
-    try:
-        model = pin.buildModelFromXML(description.xml)
-    except Exception as exc:
-        raise DescriptionError(description.source, f"Pinocchio cannot build the model ({exc})") from exc
+    model = build_model(description)
     if actuated is None:
         actuated = tuple(model.names[i] for i in range(1, model.njoints))
     return PlanarModel(model, actuated, plane=plane, name=Path(str(path)).stem)
