@@ -61,13 +61,16 @@ def test_jump_writes_every_output(jump_dir):
 
 def test_csv_and_npz_hold_the_same_log(jump_dir):
     result = SimulationResult.load(jump_dir / "trajectory.npz")
-    rows = np.genfromtxt(jump_dir / "trajectory.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    csv_path = jump_dir / "trajectory.csv"
+    rows = np.genfromtxt(csv_path, delimiter=",", names=True, dtype=None, encoding="utf-8", skip_header=1)
     assert len(rows) == len(result.t)
     np.testing.assert_array_equal(rows["t_s"], result.t)
     np.testing.assert_array_equal(rows["q5"], result.q[:, 4])
     np.testing.assert_array_equal(rows["grf_z_N"], result.grf[:, 1])
     summary = json.loads((jump_dir / "summary.json").read_text())
     assert summary["liftoff_time_s"] == result.first_event("liftoff").time
+    first_line = csv_path.read_text(encoding="utf-8").splitlines()[0]
+    assert first_line == f"# run_id: {summary['run_id']}" and len(summary["run_id"]) > 16
 
 
 def test_human_summary_on_stdout(tmp_path, capsys):

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 import time
 from pathlib import Path
@@ -155,6 +154,9 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as exc:
         print(f"jumpbot: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 1
+    except KeyboardInterrupt:
+        print("jumpbot: interrupted; the output folder is as it was", file=sys.stderr)
+        return 130
 
 
 def _target(args):
@@ -193,15 +195,6 @@ def _plan(args) -> int:
     return 0
 
 
-def _check_writable(folder: Path) -> None:
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise OSError(exc.errno, f"cannot create the output folder ({exc.strerror})", str(folder)) from None
-    if not os.access(folder, os.W_OK):
-        raise OSError(13, "the output folder is not writable", str(folder))
-
-
 def _progress_bar(mode: str, t_final: float):
     if mode == "off" or (mode == "auto" and not sys.stderr.isatty()):
         return None, None
@@ -225,49 +218,62 @@ def _progress_bar(mode: str, t_final: float):
 def _jump(args) -> int:
     from .dynamics.jumpbot import load
     from .jump.run import run_jump
-    from .output.files import write_csv, write_summary
+    from .output.run_folder import OutputFolder
 
     out: Path = args.out
-    _check_writable(out)
-    if args.html is not None:
-        _check_writable(args.html.parent)
-    robot = load()
-    target = _target(args)
-    bar, update = _progress_bar(args.progress, args.t_final)
-    start = time.perf_counter()
-    try:
-        outcome = run_jump(
-            robot,
-            target,
-            t_final=args.t_final,
-            control_rate=args.control_rate,
-            friction_coefficient=args.friction,
-            progress=update,
-        )
-    finally:
-        if bar is not None:
-            bar.close()
-    result, metrics = outcome.result, outcome.metrics
-    result.save(out / "trajectory.npz")
-    write_csv(result, out / "trajectory.csv")
+    html: Path | None = args.html
+    with OutputFolder(out, extra=[html] if html is not None else []) as folder:  # checked and locked
+        robot = load()
+        target = _target(args)
+        bar, update = _progress_bar(args.progress, args.t_final)
+        start = time.perf_counter()
+        try:
+            outcome = run_jump(
+                robot,
+                target,
+                t_final=args.t_final,
+                control_rate=args.control_rate,
+                friction_coefficient=args.friction,
+                progress=update,
+            )
+        finally:
+            if bar is not None:
+                bar.close()
+        written = _write_outputs(args, robot, outcome, folder, start)
+        folder.commit()
+    if args.quiet:
+        print(out)
+    else:
+        print(_human_summary(outcome.metrics, out, written, html, folder.run_id))
+    if args.view:
+        _view(robot, outcome.result)
+    return 0
+
+
+def _write_outputs(args, robot, outcome, folder, start: float) -> list[str]:
+    """Every file of a jump into the staging folder; summary.json last. Returns the names written."""
+    from .output.files import write_csv, write_summary
+
+    result, run_id = outcome.result, folder.run_id
+    result.save(folder.path / "trajectory.npz")
+    write_csv(result, folder.path / "trajectory.csv", run_id=run_id)
     written = ["summary.json", "trajectory.npz", "trajectory.csv"]
     if not args.no_plots:
         from .output.plots import save_jump_figures
 
-        save_jump_figures(robot, result, out, plan=outcome.plan)
+        save_jump_figures(robot, result, folder.path, plan=outcome.plan)
         written += ["configurations.png", "com.png", "signals.png"]
     if args.html is not None:
         from .output.viewer import record_html
 
-        record_html(robot, result, args.html)
-    write_summary(metrics, out / "summary.json", total_wall_time=time.perf_counter() - start)
-    if args.quiet:
-        print(out)
-    else:
-        print(_human_summary(metrics, out, written, args.html))
-    if args.view:
-        _view(robot, result)
-    return 0
+        record_html(robot, result, folder.staged(args.html), title=f"jumpbot jump {run_id}")
+    write_summary(
+        outcome.metrics,
+        folder.path / "summary.json",
+        run_id=run_id,
+        total_wall_time=time.perf_counter() - start,
+    )
+    return written
 
 
 def _view(robot, result) -> None:
@@ -291,7 +297,7 @@ def _fmt(value, unit: str, digits: int = 3) -> str:
     return "—" if value is None else f"{value:.{digits}f} {unit}"
 
 
-def _human_summary(m, out: Path, written: list[str], html: Path | None) -> str:
+def _human_summary(m, out: Path, written: list[str], html: Path | None, run_id: str) -> str:
     """The printed summary of a jump's :class:`~jumpbot_pin.jump.JumpMetrics`."""
     peak = ", ".join(f"{k} {v:.1f}" for k, v in m.peak_torque_Nm.items())
     error = m.push_off_tracking_error_rad
@@ -309,7 +315,7 @@ def _human_summary(m, out: Path, written: list[str], html: Path | None) -> str:
         f"  COG drift in x   {1000 * m.com_drift_x_m:.1f} mm",
         f"  landed {'yes' if m.landed else 'no'}, fell {'yes' if m.fell else 'no'}; "
         f"simulated {m.end_time_s:.2f} s in {m.wall_time_s:.2f} s wall",
-        f"outputs in {out}/: " + ", ".join(written),
+        f"outputs in {out}/ (run {run_id}): " + ", ".join(written),
     ]
     if html is not None:
         lines.append(f"3D animation: {html} (open it in a browser)")

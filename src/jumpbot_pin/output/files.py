@@ -33,9 +33,14 @@ CSV_HEADER = (
 )
 
 
-def write_csv(result: SimulationResult, path: Path) -> None:
-    """One row per log row, floats written with ``repr`` (exact round trip)."""
+def write_csv(result: SimulationResult, path: Path, *, run_id: str | None = None) -> None:
+    """One row per log row, floats written with ``repr`` (exact round trip).
+
+    With a ``run_id`` the file starts with one comment line ``# run_id: ...`` (read with ``comment="#"``).
+    """
     with open(path, "w", newline="", encoding="utf-8") as fh:
+        if run_id is not None:
+            fh.write(f"# run_id: {run_id}\n")
         writer = csv.writer(fh)
         writer.writerow(CSV_HEADER)
         numbers = np.column_stack(
@@ -45,8 +50,9 @@ def write_csv(result: SimulationResult, path: Path) -> None:
             writer.writerow([repr(float(tk)), str(phase)] + [repr(float(x)) for x in row])
 
 
-def write_summary(metrics: JumpMetrics, path: Path, *, total_wall_time: float) -> None:
-    """``summary.json``: :meth:`JumpMetrics.to_json` plus the run's total wall time (s), indented."""
+def write_summary(metrics: JumpMetrics, path: Path, *, run_id: str | None, total_wall_time: float) -> None:
+    """``summary.json``: :meth:`JumpMetrics.to_json` plus the run id and total wall time (s), indented."""
     summary = metrics.to_json()
     summary["total_wall_time_s"] = total_wall_time
+    summary["run_id"] = run_id
     path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")

@@ -24,6 +24,7 @@ Every exchange with a server has a timeout (:class:`~jumpbot_pin.errors.ViewerEr
 
 from __future__ import annotations
 
+import html
 import subprocess
 import time
 from pathlib import Path
@@ -184,9 +185,9 @@ class JumpViewer:
         return anim
 
     # -- pages --------------------------------------------------------------------------------------------
-    def static_html(self) -> str:
-        """The scene (and its animation, if recorded) as one self-contained HTML page."""
-        return self.meshcat.static_html()
+    def static_html(self, title: str = "jumpbot") -> str:
+        """The scene (and its animation, if recorded) as one self-contained HTML page titled ``title``."""
+        return self._window.mirror.html(title=html.escape(title))
 
     def jupyter_cell(self, height: int = 400):
         """An IPython HTML object showing the live viewer in a notebook (an iframe to :attr:`url`)."""
@@ -229,6 +230,7 @@ def record_html(
     speed: float = 1.0,
     loop: bool = True,
     force_scale: float = 0.005,
+    title: str = "jumpbot",
 ) -> Path:
     """Write a result as a self-contained HTML page with a MeshCat animation; returns the path.
 
@@ -243,11 +245,12 @@ def record_html(
         speed: result time per animation time (0.25: four times slower than real time).
         loop: repeat the animation (else play it once).
         force_scale: ground-reaction arrow length per newton, m/N.
+        title: the page's title (``jumpbot jump`` puts its run id there).
     """
     path = Path(path)
     with JumpViewer(robot, offline=True, force_scale=force_scale) as viewer:
         viewer.record(result, fps=fps, speed=speed, loop=loop)
-        page = viewer.static_html()
+        page = viewer.static_html(title)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page, encoding="utf-8")
     return path
