@@ -423,3 +423,36 @@ def test_overflowing_inputs_raise_instead_of_returning_nan(robot):
         robot.air.forward_dynamics(q, np.zeros(6), [1e308, 0.0, 0.0])
     with pytest.raises(InvalidArgumentError, match="overflow"):
         robot.air.inverse_dynamics(q, np.full(6, 1e200), np.zeros(6))
+
+
+# -- inputs too large for a finite result -----------------------------------------------------------------
+HUGE_CALLS = {
+    "coriolis": (lambda m, q, big: m.coriolis(q, big), "v"),
+    "kinetic_energy": (lambda m, q, big: m.kinetic_energy(q, big), "v"),
+    "energy": (lambda m, q, big: m.energy(q, big), "v"),
+    "inverse_dynamics": (lambda m, q, big: m.inverse_dynamics(q, big, np.zeros(m.nv)), "v"),
+    "forward_dynamics": (lambda m, q, big: m.forward_dynamics(q, big, np.zeros(3)), "v"),
+    "frame_drift": (lambda m, q, big: m.frame_drift("trunk_top", q, big), "v"),
+    "com_acceleration": (lambda m, q, big: m.com_acceleration(q, big, np.zeros(m.nv)), "v"),
+}
+
+
+@pytest.mark.parametrize("call", list(HUGE_CALLS))
+def test_results_that_would_overflow_are_refused_naming_the_argument(model, call, recwarn):
+    fun, argument = HUGE_CALLS[call]
+    q = np.full(model.nq, 0.3)
+    big = np.full(model.nv, 1e300)
+    with pytest.raises(InvalidArgumentError) as info:
+        fun(model, q, big)
+    assert info.value.argument == argument and "too large" in str(info.value)
+    fun(model, q, np.full(model.nv, 1e3))  # the same call with ordinary numbers is fine
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+@pytest.mark.parametrize("value", [10**400, -(10**400)])
+def test_python_ints_too_large_for_a_float_are_refused(model, value):
+    q = [0] * model.nq
+    q[-1] = value
+    with pytest.raises(InvalidArgumentError) as info:
+        model.mass_matrix(q)
+    assert info.value.argument == "q" and "too large" in str(info.value)

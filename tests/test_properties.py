@@ -86,3 +86,26 @@ def test_coriolis_power_identity(state):
     lhs = v @ model.coriolis(q, v)
     rhs = 0.5 * v @ Hdot @ v
     assert abs(lhs - rhs) <= 1e-6 * max(1.0, abs(rhs))
+
+
+@SETTINGS
+@given(
+    st.integers(min_value=0, max_value=308),
+    st.lists(st.floats(min_value=-1.0, max_value=1.0), min_size=6, max_size=6),
+)
+def test_any_magnitude_gives_a_finite_answer_or_a_named_refusal(exponent, direction):
+    q = np.array([0.0, 0.0, 0.45, -1.2, 2.3, -1.9])
+    v = np.array(direction) * 10.0**exponent
+    for call in (
+        lambda: ROBOT.air.coriolis(q, v),
+        lambda: ROBOT.air.kinetic_energy(q, v),
+        lambda: ROBOT.air.inverse_dynamics(q, v, v),
+        lambda: ROBOT.ground_reaction(q[2:], v[2:], v[3:]),
+        lambda: ROBOT.impact(q, v),
+    ):
+        try:
+            out = np.asarray(call(), dtype=float)
+        except jumpbot_pin.InvalidArgumentError as exc:
+            assert exc.argument in ("v", "tau", "a", "v_air") and "too large" in exc.problem
+        else:
+            assert np.all(np.isfinite(out))

@@ -33,6 +33,8 @@ def as_real_array(value, name: str, expected: str) -> np.ndarray:
             array = array.astype(np.float64)  # e.g. Python Decimals or Fractions; None fails here
         else:
             array = array.astype(_FLOAT64, copy=False)  # also turns big-endian floats native
+    except OverflowError:
+        raise InvalidArgumentError(name, "entries too large for a floating-point number", value) from None
     except (TypeError, ValueError) as exc:
         raise InvalidArgumentError(name, f"expected {expected} ({exc})", value) from None
     return array
@@ -71,10 +73,27 @@ def as_positive(value, name: str, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a finite positive float, or raise InvalidArgumentError."""
     try:
         number = float(value)
-    except (TypeError, ValueError):
-        raise InvalidArgumentError(name, "expected a number", value) from None
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidArgumentError(name, "expected a finite number", value) from None
     if not math.isfinite(number) or number < 0.0 or (number == 0.0 and not allow_zero):
         raise InvalidArgumentError(
             name, f"expected a finite {'non-negative' if allow_zero else 'positive'} number", value
         )
     return number
+
+
+def finite_result(out, what: str, **arguments):
+    """``out`` (a float or an array) when finite; else InvalidArgumentError naming the largest argument.
+
+    The arguments were finite, so a non-finite result means they are too large for the result to exist in
+    floating point; the one named is the argument with the largest magnitude among ``arguments``.
+    """
+    total = out if isinstance(out, float) else sum(np.ravel(out).tolist())
+    if math.isfinite(total):
+        return out
+    name = max(arguments, key=lambda k: float(np.max(np.abs(arguments[k])))) if arguments else "input"
+    raise InvalidArgumentError(
+        name,
+        f"too large: {what} is not finite for it (the result overflows floating point)",
+        arguments.get(name),
+    )

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector
+from ..checks import as_vector, finite_result
 from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_description
 from ..errors import DescriptionError, InvalidArgumentError
 from .contact import TipContact, pad_ground_state
@@ -250,7 +250,8 @@ class Jumpbot:
         v = as_vector(v, 4, "v")
         tau = as_vector(tau, 3, "tau")
         q_air, v_air = self.air_state(q, v, pivot)
-        return self._contact.constrained_dynamics(q_air, v_air, tau)[1]
+        force = self._contact.constrained_dynamics(q_air, v_air, tau)[1]
+        return finite_result(force, "the ground reaction", q=q, v=v, tau=tau)
 
     def impact(self, q_air, v_air) -> np.ndarray:
         """Velocity after a plastic foot-tip impact, Eq. (2) with S of Eq. (3); (6,).
@@ -263,13 +264,13 @@ class Jumpbot:
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return v_air + self._contact.impact(q_air, v_air)[0]
+        return finite_result(v_air + self._contact.impact(q_air, v_air)[0], "q̇ after the impact", v_air=v_air)
 
     def impact_velocity_change(self, q_air, v_air) -> np.ndarray:
         """Δq̇ of Eq. (2), (6,)."""
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return self._contact.impact(q_air, v_air)[0]
+        return finite_result(self._contact.impact(q_air, v_air)[0], "Δq̇", v_air=v_air)
 
     def impact_impulse(self, q_air, v_air) -> np.ndarray:
         """Impulse of the floor on the foot tip during a plastic impact, (Px, Pz) in N s.
@@ -278,7 +279,7 @@ class Jumpbot:
         """
         q_air = as_vector(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
-        return self._contact.impact(q_air, v_air)[1]
+        return finite_result(self._contact.impact(q_air, v_air)[1], "the impulse", v_air=v_air)
 
     def contact(self) -> TipContact:
         """A new :class:`~jumpbot_pin.dynamics.contact.TipContact` with its own data (for loops)."""

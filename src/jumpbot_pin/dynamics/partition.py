@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..checks import as_real_array, as_vector
+from ..checks import as_real_array, as_vector, finite_result
 from ..errors import InvalidArgumentError
 
 __all__ = ["partition", "PartitionedDynamics", "passive_acceleration"]
@@ -75,13 +75,16 @@ def partition_terms(H, C, g, n_passive: int) -> PartitionedDynamics:
     rhs[:, -2] = C[:p]
     rhs[:, -1] = g[:p]
     try:
-        solved = np.linalg.solve(H11, rhs)
+        with np.errstate(all="ignore"):  # overflow is reported below, naming the argument
+            solved = np.linalg.solve(H11, rhs)
     except np.linalg.LinAlgError:
         raise InvalidArgumentError("H", "the passive block H11 is singular", H) from None
     coupling = solved[:, :-2]
-    H_new = H22 - H21 @ coupling
-    C_new = C[p:] - H21 @ solved[:, -2]
-    g_new = g[p:] - H21 @ solved[:, -1]
+    with np.errstate(all="ignore"):
+        H_new = H22 - H21 @ coupling
+        C_new = C[p:] - H21 @ solved[:, -2]
+        g_new = g[p:] - H21 @ solved[:, -1]
+    finite_result(np.concatenate((H_new.ravel(), C_new, g_new)), "Eq. (8)", H=H, C=C, g=g)
     return PartitionedDynamics(
         H_new=H_new, C_new=C_new, g_new=g_new, coupling=coupling, passive_bias=solved[:, -2] + solved[:, -1]
     )
