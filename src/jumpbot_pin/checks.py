@@ -82,18 +82,22 @@ def as_positive(value, name: str, *, allow_zero: bool = False) -> float:
     return number
 
 
-def finite_result(out, what: str, **arguments):
-    """``out`` (a float or an array) when finite; else InvalidArgumentError naming the largest argument.
+def overflow_error(what: str, **arguments) -> InvalidArgumentError:
+    """The error for a non-finite result of finite arguments: they are too large for ``what`` to exist.
 
-    The arguments were finite, so a non-finite result means they are too large for the result to exist in
-    floating point; the one named is the argument with the largest magnitude among ``arguments``.
+    Names the argument with the largest magnitude among ``arguments``.
     """
-    total = out if isinstance(out, float) else sum(np.ravel(out).tolist())
-    if math.isfinite(total):
-        return out
     name = max(arguments, key=lambda k: float(np.max(np.abs(arguments[k])))) if arguments else "input"
-    raise InvalidArgumentError(
+    return InvalidArgumentError(
         name,
         f"too large: {what} is not finite for it (the result overflows floating point)",
         arguments.get(name),
     )
+
+
+def finite_result(out, what: str, **arguments):
+    """``out`` (a float or an array) when finite; else raise :func:`overflow_error` (off the hot paths)."""
+    total = out if isinstance(out, float) else sum(np.ravel(out).tolist())
+    if math.isfinite(total):
+        return out
+    raise overflow_error(what, **arguments)

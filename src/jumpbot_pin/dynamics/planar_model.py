@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector, finite_result
+from ..checks import as_vector, overflow_error
 from ..errors import InvalidArgumentError
 
 __all__ = ["PlanarModel", "JointLimits"]
@@ -200,19 +200,24 @@ class PlanarModel:
         # H is positive semi-definite, |H_ij| <= sqrt(H_ii H_jj): an overflow shows on the diagonal
         if math.isfinite(sum(out.diagonal().tolist())):
             return out
-        return finite_result(out, "H", q=q)
+        raise overflow_error("H", q=q)
 
     def coriolis(self, q, v) -> np.ndarray:
         """C(q, q̇) of Eq. (1): (nv,) Coriolis and centrifugal generalized forces, N m or N."""
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         out = pin.nonLinearEffects(self._model_no_gravity, self._data_no_gravity, q, v)
-        return finite_result(out, "C", q=q, v=v)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("C", q=q, v=v)
 
     def gravity(self, q) -> np.ndarray:
         """g(q) of Eq. (1): (nv,) generalized gravity forces, N m or N (= ∂V/∂q)."""
         q = as_vector(q, self.nq, "q")
-        return finite_result(pin.computeGeneralizedGravity(self.model, self.data, q), "g", q=q)
+        out = pin.computeGeneralizedGravity(self.model, self.data, q)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("g", q=q)
 
     def forward_dynamics(self, q, v, tau) -> np.ndarray:
         """q̈ = H⁻¹(B τ − C − g) of Eq. (1), by the articulated body algorithm; (nv,).
@@ -233,7 +238,10 @@ class PlanarModel:
         tau = as_vector(tau, self._n_act, "tau")
         full = np.zeros(self.nv)
         full[self._act_index] = tau
-        return finite_result(pin.aba(self.model, self.data, q, v, full), "q̈", q=q, v=v, tau=tau)
+        out = pin.aba(self.model, self.data, q, v, full)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("q̈", q=q, v=v, tau=tau)
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Generalized forces H q̈ + C + g needed for the acceleration ``a``, by RNEA; (nv,)."""
@@ -244,13 +252,19 @@ class PlanarModel:
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
-        return finite_result(pin.rnea(self.model, self.data, q, v, a), "H q̈ + C + g", q=q, v=v, a=a)
+        out = pin.rnea(self.model, self.data, q, v, a)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("H q̈ + C + g", q=q, v=v, a=a)
 
     # -- centre of gravity -------------------------------------------------------------------------------
     def com(self, q) -> np.ndarray:
         """COG position in the plane, (2,), m."""
         q = as_vector(q, self.nq, "q")
-        return finite_result(self._plane(pin.centerOfMass(self.model, self.data, q, False)), "the COG", q=q)
+        out = self._plane(pin.centerOfMass(self.model, self.data, q, False))
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("the COG", q=q)
 
     def com_jacobian(self, q) -> np.ndarray:
         """Jacobian of the COG position in the plane, (2, nv): ṗ_COG = J_COG q̇."""
@@ -262,7 +276,10 @@ class PlanarModel:
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         pin.centerOfMass(self.model, self.data, q, v, False)
-        return finite_result(self._plane(np.array(self.data.vcom[0])), "the COG velocity", q=q, v=v)
+        out = self._plane(np.array(self.data.vcom[0]))
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("the COG velocity", q=q, v=v)
 
     def com_acceleration(self, q, v, a) -> np.ndarray:
         """COG acceleration in the plane for the coordinate acceleration ``a``, (2,), m/s²."""
@@ -270,7 +287,10 @@ class PlanarModel:
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
         pin.centerOfMass(self.model, self.data, q, v, a, False)
-        return finite_result(self._plane(np.array(self.data.acom[0])), "the COG acceleration", q=q, v=v, a=a)
+        out = self._plane(np.array(self.data.acom[0]))
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("the COG acceleration", q=q, v=v, a=a)
 
     # -- frames -------------------------------------------------------------------------------------------
     def frame_position(self, frame: str, q) -> np.ndarray:
@@ -294,7 +314,9 @@ class PlanarModel:
         v = as_vector(v, self.nv, "v")
         pin.forwardKinematics(self.model, self.data, q, v)
         out = self._plane(pin.getFrameVelocity(self.model, self.data, fid, _LWA).linear)
-        return finite_result(out, "the frame velocity", q=q, v=v)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("the frame velocity", q=q, v=v)
 
     def frame_drift(self, frame: str, q, v) -> np.ndarray:
         """J̇ q̇ of a frame origin in the plane, (2,), m/s² (its acceleration when q̈ = 0)."""
@@ -303,7 +325,9 @@ class PlanarModel:
         v = as_vector(v, self.nv, "v")
         pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
         out = self._plane(pin.getFrameClassicalAcceleration(self.model, self.data, fid, _LWA).linear)
-        return finite_result(out, "the frame drift", q=q, v=v)
+        if math.isfinite(sum(out.tolist())):
+            return out
+        raise overflow_error("the frame drift", q=q, v=v)
 
     def frame_angle(self, frame: str, q) -> float:
         """Angle of a frame in the plane, rad, counter-clockwise about the plane normal.
@@ -328,7 +352,10 @@ class PlanarModel:
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         h = pin.computeCentroidalMomentum(self.model, self.data, q, v)
-        return finite_result(float(np.asarray(h.angular) @ self.normal), "the angular momentum", q=q, v=v)
+        out = float(np.asarray(h.angular) @ self.normal)
+        if math.isfinite(out):
+            return out
+        raise overflow_error("the angular momentum", q=q, v=v)
 
     def centroidal_map(self, q) -> np.ndarray:
         """(3, nv) centroidal momentum map in the plane: rows (p_a, p_b, L_COG) = A(q) q̇.
@@ -348,18 +375,25 @@ class PlanarModel:
         """½ q̇ᵀ H q̇, J."""
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
-        return finite_result(
-            float(pin.computeKineticEnergy(self.model, self.data, q, v)), "the energy", q=q, v=v
-        )
+        out = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        if math.isfinite(out):
+            return out
+        raise overflow_error("the energy", q=q, v=v)
 
     def potential_energy(self, q) -> float:
         """Gravitational potential energy M g z_COG (zero at z = 0 for gravity along −z), J."""
         q = as_vector(q, self.nq, "q")
-        return finite_result(float(pin.computePotentialEnergy(self.model, self.data, q)), "the energy", q=q)
+        out = float(pin.computePotentialEnergy(self.model, self.data, q))
+        if math.isfinite(out):
+            return out
+        raise overflow_error("the energy", q=q)
 
     def energy(self, q, v) -> float:
         """Kinetic plus potential energy, J."""
-        return finite_result(self.kinetic_energy(q, v) + self.potential_energy(q), "the energy", q=q, v=v)
+        out = self.kinetic_energy(q, v) + self.potential_energy(q)
+        if math.isfinite(out):
+            return out
+        raise overflow_error("the energy", q=q, v=v)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, nq={self.nq}, joints={self.joint_names})"
