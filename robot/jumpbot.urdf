@@ -177,4 +177,22 @@
     <child link="trunk_top"/>
     <origin xyz="0.37 0 0" rpy="0 0 0"/>
   </joint>
+
+  <!-- Gears (paper, Section 2.1): ratio 8 between each Maxon RE 40 and its joint; the motor, gear efficiency
+       and amplifier figures are in src/jumpbot_pin/motors/re40.toml. -->
+  <transmission name="ankle_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="ankle"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
+    <actuator name="ankle_motor"><mechanicalReduction>8</mechanicalReduction></actuator>
+  </transmission>
+  <transmission name="knee_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="knee"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
+    <actuator name="knee_motor"><mechanicalReduction>8</mechanicalReduction></actuator>
+  </transmission>
+  <transmission name="hip_transmission">
+    <type>transmission_interface/SimpleTransmission</type>
+    <joint name="hip"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
+    <actuator name="hip_motor"><mechanicalReduction>8</mechanicalReduction></actuator>
+  </transmission>
 </robot>

@@ -100,6 +100,7 @@ class RobotDescription:
         inertials: mass properties of every link that has an ``<inertial>`` element.
         joints: every joint, by name, in file order.
         plane_normal: (3,) unit normal of the plane of motion (world frame).
+        gear_ratios: joint → mechanical reduction N of its ``<transmission>`` (joints without one: absent).
     """
 
     source: str
@@ -108,6 +109,7 @@ class RobotDescription:
     inertials: dict[str, Inertial]
     joints: dict[str, JointInfo] = field(default_factory=dict)
     plane_normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
+    gear_ratios: dict[str, float] = field(default_factory=dict)
 
     @property
     def total_mass(self) -> float:
@@ -152,8 +154,40 @@ def load_description(
     joints = _check_joints(urdf, links)
     _check_axes(joints, links, normal)
     return RobotDescription(
-        source=name, xml=xml, links=links, inertials=inertials, joints=joints, plane_normal=normal
+        source=name,
+        xml=xml,
+        links=links,
+        inertials=inertials,
+        joints=joints,
+        plane_normal=normal,
+        gear_ratios=_gear_ratios(xml, joints),
     )
+
+
+def _gear_ratios(xml: str, joints: dict[str, JointInfo]) -> dict[str, float]:
+    """Joint → N of every ``<transmission>``: one ``<joint>`` and one actuator's ``<mechanicalReduction>``."""
+    ratios = {}
+    for transmission in ET.fromstring(xml).findall("transmission"):
+        name = transmission.get("name", "transmission")
+        named = transmission.findall("joint")
+        reductions = transmission.findall("actuator/mechanicalReduction")
+        if len(named) != 1 or len(reductions) != 1:
+            raise DescriptionError(name, "a transmission must name one joint and one actuator's reduction")
+        joint = named[0].get("name")
+        if joint not in joints:
+            raise DescriptionError(name, f"the transmission's joint '{joint}' is not defined")
+        try:
+            reduction = float(reductions[0].text)
+        except (TypeError, ValueError):
+            reduction = math.nan
+        if not math.isfinite(reduction) or reduction <= 0.0:
+            raise DescriptionError(
+                name, f"mechanicalReduction must be a positive number, got {reductions[0].text}"
+            )
+        if joint in ratios:
+            raise DescriptionError(joint, "the joint has two transmissions")
+        ratios[joint] = reduction
+    return ratios
 
 
 def _read_text(source: str | Path) -> tuple[str, str]:

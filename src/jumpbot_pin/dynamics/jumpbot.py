@@ -30,6 +30,7 @@ import pinocchio as pin
 from ..checks import as_vector, finite_result
 from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_description
 from ..errors import DescriptionError, InvalidArgumentError
+from ..motors import GearedMotors, IdealActuators, make_actuators
 from .contact import TipContact, pad_ground_state
 from .planar_model import PlanarModel
 
@@ -182,7 +183,9 @@ class Jumpbot:
         mass: total mass, kg.
     """
 
-    def __init__(self, description: RobotDescription) -> None:
+    def __init__(
+        self, description: RobotDescription, actuators: GearedMotors | IdealActuators | None = None
+    ) -> None:
         self.description = description
         air_pin = build_model(description)
         names = tuple(air_pin.names[i] for i in range(1, air_pin.njoints))
@@ -198,12 +201,20 @@ class Jumpbot:
         if air_pin.frames[air_pin.getFrameId("trunk")].parentJoint != top.parentJoint:
             raise DescriptionError("trunk_top", "the trunk_top frame must be fixed to the trunk link")
         self.link_lengths["trunk"] = float(np.linalg.norm(top.placement.translation))
+        effort = np.array([description.joints[j].effort for j in ACTUATED_JOINTS])
+        self.actuators = IdealActuators(effort) if actuators is None else actuators
+        # rotor inertia through the gear, N² J_rotor, on the driven joints of both models (CRBA, ABA use it)
+        armature = np.zeros(air_pin.nv)
+        armature[[air_pin.idx_vs[air_pin.getJointId(j)] for j in ACTUATED_JOINTS]] = self.actuators.armature
+        air_pin.armature = armature
         self.air = AirModel(air_pin, ACTUATED_JOINTS, plane=(0, 2), name="air")
         locked = [air_pin.getJointId("tip_x"), air_pin.getJointId("tip_z")]
         self._ground_pin = pin.buildReducedModel(air_pin, locked, pin.neutral(air_pin))
+        self._ground_pin.armature = armature[2:]
         self.ground = self.ground_at((0.0, 0.0))
         self.air._setup_links(self.link_lengths)
-        self.torque_limit = self.air.limits.effort[self.air.actuated_indices].copy()
+        #: (3,) largest torque each motor can give (at rest), N m: the effort limit for ideal actuators
+        self.torque_limit = self.actuators.torque_limits(np.zeros(len(ACTUATED_JOINTS)))[1]
         self.mass = self.air.total_mass
         #: magnitude of the models' gravity (along −z), m/s²
         self.gravity = float(-air_pin.gravity.linear[2])
@@ -286,17 +297,48 @@ class Jumpbot:
         return TipContact(self.air.model, self.air.actuated_indices)
 
     def __repr__(self) -> str:
-        return f"Jumpbot(mass={self.mass:.3f} kg, source={self.description.source!r})"
+        return (
+            f"Jumpbot(mass={self.mass:.3f} kg, actuators={self.actuators.kind!r}, "
+            f"source={self.description.source!r})"
+        )
 
 
-def load(path: str | Path | None = None) -> Jumpbot:
+def load(
+    path: str | Path | None = None,
+    *,
+    actuators: str = "ideal",
+    motor_file: str | Path | None = None,
+    supply_voltage: float | None = None,
+    current_limit: float | None = None,
+    gear_efficiency: float | None = None,
+) -> Jumpbot:
     """Load the jumping robot: the shipped ``robot/jumpbot.urdf``, or another file of the same structure.
+
+    Args:
+        path: the URDF (default: the shipped one).
+        actuators: ``"re40"`` (the RE 40 motors through their gears: torque–speed envelope, current limit,
+            rotor inertia; :mod:`jumpbot_pin.motors`) or ``"ideal"`` (± the URDF effort limit, 20 N m, at any
+            speed, no rotor inertia: the paper's idealisation).
+        motor_file: a TOML file of motor figures like ``motors/re40.toml`` (default: that file).
+        supply_voltage: V, overriding the file's figure (re40).
+        current_limit: the amplifier's peak current, A, overriding the file's figure (re40).
+        gear_efficiency: η in (0, 1], overriding the file's figure (re40).
 
     Raises:
         DescriptionError: the file is not a valid description of this robot.
+        InvalidArgumentError: an unknown actuator kind or a figure out of range.
     """
     description = load_description(path, required_links=JUMPBOT_LINKS)
-    return Jumpbot(description)
+    motors = make_actuators(
+        description,
+        ACTUATED_JOINTS,
+        actuators,
+        path=motor_file,
+        supply_voltage=supply_voltage,
+        current_limit=current_limit,
+        gear_efficiency=gear_efficiency,
+    )
+    return Jumpbot(description, motors)
 
 
 def load_planar(

@@ -1,0 +1,185 @@
+"""What each joint's motor can give: the torque–speed envelope, and the current, voltage and power it takes.
+
+A brushed DC motor on a supply U through an amplifier with current limit I_max, a gear of ratio N and
+efficiency η, seen at the joint (joint speed ω, joint torque τ; motor speed N ω):
+
+    back-EMF            e = k_t N ω                                  (k_e = k_t in SI units)
+    current range       i ∈ [max(−I_max, (−U − e)/R),  min(I_max, (U − e)/R)]     (voltage and amplifier)
+    joint torque        τ = N η k_t i − f(ω)   when the motor drives the load (i ω ≥ 0, and at ω = 0),
+                        τ = N k_t i / η − f(ω) when the load drives the motor (i ω < 0),
+    gear friction       f(ω) = b ω + c sign(ω)   (viscous b, Coulomb c; both 0 by default)
+
+so the envelope τ_min(ω) ≤ τ ≤ τ_max(ω) is τ at the two ends of the current range (τ grows with i). For a
+delivered torque the motor's current, terminal voltage U_t = R i + e, electrical power U_t i and copper
+loss R i² follow. At ω = 0 the stall torque at the joint is N η k_t U / R (≈ 17.0 N m for the RE 40 at 48 V,
+η = 0.85), the no-load joint speed U / (k_t N) (≈ 99.5 rad/s).
+
+:class:`IdealActuators` is the paper's idealisation: a torque source of ± the URDF effort limit (20 N m), no
+rotor inertia, no electrical figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameters import ActuatorParameters
+
+__all__ = ["GearedMotors", "IdealActuators", "MotorSignals"]
+
+
+@dataclass(frozen=True)
+class MotorSignals:
+    """Electrical figures of the motors over a log, each (N, n_joints) (SI units).
+
+    Attributes:
+        current: motor current, A. voltage: terminal voltage, V. power: electrical power U_t i, W
+            (negative: the motor feeds the supply). copper_loss: R i², W. utilisation: τ as a fraction of
+            the envelope at that speed (τ / τ_max for τ ≥ 0, τ / τ_min otherwise; 1 = on the line).
+    """
+
+    current: np.ndarray
+    voltage: np.ndarray
+    power: np.ndarray
+    copper_loss: np.ndarray
+    utilisation: np.ndarray
+
+
+class IdealActuators:
+    """Torque sources of ± ``limit`` N m at any speed (the paper's 20 N m): the envelope is a box.
+
+    Args:
+        limit: (n,) torque limits, N m.
+    """
+
+    kind = "ideal"
+
+    def __init__(self, limit) -> None:
+        self.limit = np.array(limit, dtype=float)
+        self.armature = np.zeros(len(self.limit))
+        self._limits = self.limit.tolist()
+
+    def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """(τ_min (n,), τ_max (n,)) at joint speeds ω (n,), N m: ∓ the limit."""
+        return -self.limit, self.limit.copy()
+
+    def clip(self, tau: list[float], omega: list[float]) -> tuple[list[float], bool]:
+        """(τ within the envelope, whether the envelope bound) for torques and speeds as Python floats."""
+        out, bound = list(tau), False
+        for j, limit in enumerate(self._limits):
+            if out[j] > limit:
+                out[j], bound = limit, True
+            elif out[j] < -limit:
+                out[j], bound = -limit, True
+        return out, bound
+
+    def signals(self, tau: np.ndarray, omega: np.ndarray) -> MotorSignals | None:
+        """No electrical model: None."""
+        return None
+
+
+class GearedMotors:
+    """DC motors through gears, one per joint (see the module's equations).
+
+    Args:
+        parameters: one :class:`~jumpbot_pin.motors.parameters.ActuatorParameters` per joint.
+    """
+
+    kind = "re40"
+
+    def __init__(self, parameters: tuple[ActuatorParameters, ...]) -> None:
+        self.parameters = tuple(parameters)
+        p = self.parameters
+        self.gear_ratio = np.array([a.gear_ratio for a in p])
+        self.armature = np.array([a.gear_ratio**2 * a.motor.rotor_inertia for a in p])
+        self._joints = [
+            (
+                a.gear_ratio,
+                a.gear_efficiency,
+                a.motor.torque_constant,
+                a.motor.resistance,
+                a.supply_voltage,
+                a.current_limit,
+                a.viscous_friction,
+                a.coulomb_friction,
+            )
+            for a in p
+        ]
+
+    # -- the envelope ---------------------------------------------------------------------------------
+    @staticmethod
+    def _ends(joint, w: float) -> tuple[float, float]:
+        n, eta, kt, r, u, i_max, b, c = joint
+        e = kt * n * w
+        hi = min(i_max, (u - e) / r)
+        lo = max(-i_max, (-u - e) / r)
+        if hi < lo:  # driven beyond what the amplifier can brake: it saturates at the nearer end
+            hi = lo = i_max if hi > 0 else -i_max
+        friction = b * w + (math.copysign(c, w) if w != 0.0 else 0.0)
+        t_hi = n * kt * hi * (eta if hi * w >= 0.0 else 1.0 / eta) - friction
+        t_lo = n * kt * lo * (eta if lo * w >= 0.0 else 1.0 / eta) - friction
+        return t_lo, t_hi
+
+    def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:
+        """(τ_min (n,), τ_max (n,)) at joint speeds ω (n,) rad/s, N m."""
+        ends = [self._ends(joint, float(w)) for joint, w in zip(self._joints, np.ravel(omega), strict=True)]
+        return np.array([lo for lo, _ in ends]), np.array([hi for _, hi in ends])
+
+    def clip(self, tau: list[float], omega: list[float]) -> tuple[list[float], bool]:
+        """(τ within the envelope at ω, whether the envelope bound), torques and speeds as Python floats."""
+        out, bound = list(tau), False
+        for j, joint in enumerate(self._joints):
+            lo, hi = self._ends(joint, omega[j])
+            if out[j] > hi:
+                out[j], bound = hi, True
+            elif out[j] < lo:
+                out[j], bound = lo, True
+        return out, bound
+
+    # -- electrical figures ---------------------------------------------------------------------------
+    def current(self, tau: np.ndarray, omega: np.ndarray) -> np.ndarray:
+        """Motor current (…, n) A that delivers joint torque τ (…, n) N m at joint speed ω (…, n) rad/s."""
+        tau, omega = np.asarray(tau, dtype=float), np.asarray(omega, dtype=float)
+        out = np.empty(np.broadcast(tau, omega).shape)
+        for j, (n, eta, kt, _, _, _, b, c) in enumerate(self._joints):
+            w = omega[..., j]
+            gear = tau[..., j] + b * w + c * np.sign(w)
+            driving = gear * w >= 0.0
+            out[..., j] = np.where(driving, gear / (n * eta * kt), gear * eta / (n * kt))
+        return out
+
+    def signals(self, tau: np.ndarray, omega: np.ndarray) -> MotorSignals:
+        """:class:`MotorSignals` of joint torques τ (N, n) at joint speeds ω (N, n)."""
+        tau, omega = np.atleast_2d(tau), np.atleast_2d(omega)
+        current = self.current(tau, omega)
+        kt_n = np.array([kt * n for n, _, kt, *_ in self._joints])
+        resistance = np.array([r for _, _, _, r, *_ in self._joints])
+        voltage = resistance * current + kt_n * omega
+        ends = np.array(
+            [
+                [self._ends(joint, float(w)) for joint, w in zip(self._joints, row, strict=True)]
+                for row in omega
+            ]
+        )
+        lo, hi = ends[..., 0], ends[..., 1]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            utilisation = np.where(tau >= 0.0, tau / hi, tau / lo)
+        return MotorSignals(
+            current=current,
+            voltage=voltage,
+            power=voltage * current,
+            copper_loss=resistance * current**2,
+            utilisation=np.nan_to_num(utilisation, nan=0.0, posinf=np.inf),
+        )
+
+    @property
+    def stall_torque(self) -> np.ndarray:
+        """τ_max(0) per joint, N m."""
+        return self.torque_limits(np.zeros(len(self._joints)))[1]
+
+    @property
+    def no_load_speed(self) -> np.ndarray:
+        """Joint speed at which τ_max falls to zero, U / (k_t N), rad/s (friction off)."""
+        return np.array([u / (kt * n) for n, _, kt, _, u, *_ in self._joints])

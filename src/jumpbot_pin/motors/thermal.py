@@ -1,0 +1,67 @@
+"""Two-node thermal model of a motor: winding and housing, heated by the copper loss R i².
+
+With temperatures above ambient ϑ_w (winding) and ϑ_h (housing), thermal resistances R_wh (winding to
+housing) and R_ha (housing to ambient) and heat capacities C_w = τ_w / R_wh, C_h = τ_m / R_ha (from the
+datasheet's winding and motor time constants τ_w, τ_m):
+
+    C_w ϑ̇_w = P − (ϑ_w − ϑ_h) / R_wh
+    C_h ϑ̇_h = (ϑ_w − ϑ_h) / R_wh − ϑ_h / R_ha
+
+a linear system ẋ = A x + b P. With P held over each interval of the log, each interval is integrated
+exactly: x(t + h) = e^{A h} x(t) + A⁻¹ (e^{A h} − I) b P. At steady state ϑ_w = P (R_wh + R_ha).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import expm
+
+from .parameters import DCMotor
+
+__all__ = ["ThermalModel"]
+
+
+class ThermalModel:
+    """The two-node model of one motor (see the module's equations)."""
+
+    def __init__(self, motor: DCMotor) -> None:
+        r_wh, r_ha = motor.thermal_resistance_winding_housing, motor.thermal_resistance_housing_ambient
+        c_w = motor.thermal_time_constant_winding / r_wh
+        c_h = motor.thermal_time_constant_motor / r_ha
+        self.motor = motor
+        self.A = np.array(
+            [
+                [-1.0 / (r_wh * c_w), 1.0 / (r_wh * c_w)],
+                [1.0 / (r_wh * c_h), -(1.0 / r_wh + 1.0 / r_ha) / c_h],
+            ]
+        )
+        self.b = np.array([1.0 / c_w, 0.0])
+
+    def rise(self, t: np.ndarray, loss: np.ndarray, start=(0.0, 0.0)) -> np.ndarray:
+        """Temperature rises (ϑ_w, ϑ_h) (N, 2) K at the log times t (N,), s.
+
+        ``loss`` (N,) W is held from each time to the next; ``start``: the rises at t[0].
+        """
+        t = np.asarray(t, dtype=float)
+        loss = np.asarray(loss, dtype=float)
+        out = np.empty((len(t), 2))
+        x = np.array(start, dtype=float)
+        a_inv_b = np.linalg.solve(self.A, self.b)
+        cache: dict[float, np.ndarray] = {}
+        for k in range(len(t)):
+            out[k] = x
+            if k + 1 == len(t):
+                break
+            h = float(t[k + 1] - t[k])
+            if h <= 0.0:
+                continue
+            step = cache.get(h)
+            if step is None:
+                step = cache[h] = expm(self.A * h)
+            x = step @ x + (step - np.eye(2)) @ a_inv_b * loss[k]
+        return out
+
+    def steady_rise(self, loss: float) -> float:
+        """Winding rise at constant loss P, K: P (R_wh + R_ha)."""
+        m = self.motor
+        return loss * (m.thermal_resistance_winding_housing + m.thermal_resistance_housing_ambient)
