@@ -1,0 +1,139 @@
+"""The RE 40 actuators: the envelope against the datasheet line by hand, armature, current, power, heat."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import jumpbot_pin
+from jumpbot_pin import DescriptionError, InvalidArgumentError
+from jumpbot_pin.motors import RE40_FILE, ThermalModel, load_actuator_parameters
+
+# RE 40, 48 V winding, datasheet figures (shared/reference/maxon-re40.md), typed in here
+KT, R, U, N, ETA, I_MAX = 0.0603, 1.16, 48.0, 8.0, 0.85, 40.0
+
+
+@pytest.fixture(scope="module")
+def motors():
+    return jumpbot_pin.load(actuators="re40").actuators
+
+
+def test_the_shipped_file_holds_the_datasheet_figures():
+    p = load_actuator_parameters(8.0)
+    assert p.motor.torque_constant == KT and p.motor.resistance == R and p.supply_voltage == U
+    assert p.motor.no_load_speed == pytest.approx(7590 * 2 * math.pi / 60)
+    assert p.motor.rotor_inertia == pytest.approx(137e-7) and p.gear_efficiency == ETA
+    assert p.motor.stall_torque == pytest.approx(2.495, abs=1e-3)  # the paper's 2.5 N m
+
+
+def test_gear_ratios_come_from_the_urdf_transmissions(robot):
+    assert robot.description.gear_ratios == {"ankle": 8.0, "knee": 8.0, "hip": 8.0}
+
+
+@pytest.mark.parametrize("omega", [0.0, 30.0, -6.2])
+def test_envelope_is_the_datasheet_line_at_three_speeds(motors, omega):
+    """τ_max: motoring for ω ≥ 0 (current limit or voltage line); τ_min at ω < 0: motoring the other way."""
+    lo, hi = motors.torque_limits(np.full(3, omega))
+    e = KT * N * omega
+    i_hi, i_lo = min(I_MAX, (U - e) / R), max(-I_MAX, (-U - e) / R)
+    eff_hi = ETA if i_hi * omega >= 0 else 1 / ETA
+    eff_lo = ETA if i_lo * omega >= 0 else 1 / ETA
+    np.testing.assert_allclose(hi, N * KT * i_hi * eff_hi, rtol=1e-12)
+    np.testing.assert_allclose(lo, N * KT * i_lo * eff_lo, rtol=1e-12)
+    if omega == 30.0:  # on the voltage line, motoring: N η k_t (U − k_t N ω) / R
+        assert hi[0] == pytest.approx(N * ETA * KT * (U - KT * N * 30.0) / R, rel=1e-12)
+        assert lo[0] == pytest.approx(-N * KT * I_MAX / ETA, rel=1e-12)  # braking: the current limit
+    if omega == -6.2:  # the knee of the 0.157 m jump: -19 N m asked, ≈ 15.9 N m available
+        assert lo[1] == pytest.approx(-15.91, abs=0.01)
+
+
+def test_no_load_speed_and_stall(motors):
+    np.testing.assert_allclose(motors.no_load_speed, U / (KT * N))
+    assert motors.torque_limits(motors.no_load_speed)[1] == pytest.approx(np.zeros(3), abs=1e-12)
+    np.testing.assert_allclose(motors.stall_torque, N * ETA * KT * I_MAX)
+
+
+def test_clip_keeps_torques_inside_the_envelope(motors, rng):
+    for _ in range(50):
+        w = rng.uniform(-120, 120, 3).tolist()
+        tau = rng.uniform(-40, 40, 3).tolist()
+        out, bound = motors.clip(tau, w)
+        lo, hi = motors.torque_limits(np.array(w))
+        assert np.all(np.array(out) >= lo - 1e-12) and np.all(np.array(out) <= hi + 1e-12)
+        assert bound == (not np.allclose(out, tau))
+
+
+def test_armature_is_the_reflected_rotor_inertia_in_both_models():
+    re40, ideal = jumpbot_pin.load(actuators="re40"), jumpbot_pin.load(actuators="ideal")
+    armature = N**2 * 137e-7
+    np.testing.assert_allclose(re40.air.model.armature, [0, 0, 0] + [armature] * 3)
+    np.testing.assert_allclose(re40.ground.model.armature, [0] + [armature] * 3)
+    q, v, tau = np.array([0.0, 0.1, 0.45, -1.2, 2.3, -1.9]), np.linspace(-1, 1, 6), np.array([1.0, -2.0, 3.0])
+    H = ideal.air.mass_matrix(q)
+    H = np.triu(H) + np.triu(H, 1).T + np.diag(re40.air.model.armature)
+    expected = np.linalg.solve(
+        H, ideal.air.full_torque(tau) - ideal.air.coriolis(q, v) - ideal.air.gravity(q)
+    )
+    np.testing.assert_allclose(re40.air.forward_dynamics(q, v, tau), expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(
+        np.diag(re40.air.mass_matrix(q)) - np.diag(ideal.air.mass_matrix(q)),
+        re40.air.model.armature,
+        atol=1e-15,
+    )
+
+
+def test_current_voltage_power_and_loss_by_hand(motors):
+    tau = np.array([[10.0, -12.0, 5.0]])
+    omega = np.array([[20.0, 15.0, 0.0]])  # driving, braking (load drives the motor), at rest
+    s = motors.signals(tau, omega)
+    current = np.array([10.0 / (N * ETA * KT), -12.0 * ETA / (N * KT), 5.0 / (N * ETA * KT)])
+    np.testing.assert_allclose(s.current[0], current)
+    voltage = R * current + KT * N * omega[0]
+    np.testing.assert_allclose(s.voltage[0], voltage)
+    np.testing.assert_allclose(s.power[0], voltage * current)
+    np.testing.assert_allclose(s.copper_loss[0], R * current**2)
+    lo, hi = motors.torque_limits(omega[0])
+    np.testing.assert_allclose(s.utilisation[0], [10 / hi[0], -12 / lo[1], 5 / hi[2]])
+    # energy balance of a braking motor: electrical power in = mechanical power in (1/η through the gear)...
+    mech = tau[0, 1] * omega[0, 1]  # negative: the load drives the joint backwards through the gear
+    assert s.power[0, 1] == pytest.approx(mech * ETA + R * current[1] ** 2, rel=1e-12)
+
+
+def test_thermal_step_has_the_datasheet_time_constant_and_steady_state():
+    motor = load_actuator_parameters(8.0).motor
+    model = ThermalModel(motor)
+    loss = 10.0
+    t = np.linspace(0.0, 41.5, 416)
+    rise = model.rise(t, np.full(len(t), loss))
+    # the housing barely warms in 41.5 s (τ_m = 809 s): the winding follows P R_wh (1 − e^{−t/τ_w})
+    first_order = loss * motor.thermal_resistance_winding_housing * (1 - math.exp(-1))
+    assert rise[-1, 0] == pytest.approx(first_order, rel=0.03)
+    assert rise[-1, 1] < 0.1 * rise[-1, 0]
+    # one algorithm against another: exact steps against an adaptive ODE solver of the same two nodes
+    ode = solve_ivp(lambda _, x: model.A @ x + model.b * loss, (0, 41.5), [0.0, 0.0], rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(rise[-1], ode.y[:, -1], rtol=1e-7)
+    long = model.rise(np.linspace(0, 2e4, 201), np.full(201, loss))
+    assert long[-1, 0] == pytest.approx(model.steady_rise(loss), rel=1e-6)
+    assert model.steady_rise(loss) == pytest.approx(loss * (1.93 + 4.65))
+
+
+def test_bad_figures_and_files_are_refused(tmp_path, robot):
+    with pytest.raises(InvalidArgumentError):
+        jumpbot_pin.load(actuators="re40", gear_efficiency=1.5)
+    with pytest.raises(InvalidArgumentError):
+        jumpbot_pin.load(actuators="re40", supply_voltage=-1)
+    with pytest.raises(InvalidArgumentError):
+        jumpbot_pin.load(actuators="hydraulic")
+    broken = tmp_path / "motor.toml"
+    broken.write_text(RE40_FILE.read_text().replace("torque_constant_Nm_per_A", "kt"))
+    with pytest.raises(InvalidArgumentError) as info:
+        jumpbot_pin.load(actuators="re40", motor_file=broken)
+    assert "torque_constant_Nm_per_A" in str(info.value)
+    no_gear = robot.description.xml.split("<!-- Gears")[0] + "</robot>\n"
+    with pytest.raises(DescriptionError) as info:
+        jumpbot_pin.load(no_gear, actuators="re40")
+    assert info.value.element == "ankle"
+    assert jumpbot_pin.load(no_gear, actuators="ideal").torque_limit.tolist() == [20.0] * 3
