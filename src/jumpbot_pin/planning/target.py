@@ -86,8 +86,11 @@ class JumpTarget:
         return math.inf if self.torque_limit is None else self.torque_limit - self.torque_margin
 
     def for_robot(self, robot: Jumpbot) -> JumpTarget:
-        """The target with ``torque_limit`` set to the robot's smallest motor limit when it is None."""
-        if self.torque_limit is not None:
+        """The target with ``torque_limit`` set, when None, to the effort limit of ideal actuators.
+
+        Geared motors keep None: their speed-dependent envelope is the limit.
+        """
+        if self.torque_limit is not None or robot.actuators.kind != "ideal":
             return self
         return replace(self, torque_limit=float(np.min(robot.torque_limit)))
 
