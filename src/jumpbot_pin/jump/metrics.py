@@ -13,6 +13,7 @@ import numpy as np
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot, Phase
 from ..planning.push_off import PushOffPlan
 from ..simulation.result import SimulationResult
+from .motor_metrics import MotorMetrics, motor_metrics
 
 __all__ = ["JumpMetrics", "TrackingError", "summarize", "REST_SPEED", "REST_WINDOW", "FRICTION_LOAD_SHARE"]
 
@@ -49,6 +50,8 @@ class JumpMetrics:
         com_drift_x_m: largest |x_COG − x_COG(0)|.
         landed: touched down, did not fall, on the ground at the end and at rest; fell: a fall event.
         end_time_s; events: the log's events as JSON; wall_time_s, real_time_factor: simulation speed.
+        actuators: "ideal" or "re40". motors: :class:`~jumpbot_pin.jump.motor_metrics.MotorMetrics`
+            (None for ideal actuators).
     """
 
     target_height_m: float
@@ -76,6 +79,8 @@ class JumpMetrics:
     events: list[dict]
     wall_time_s: float
     real_time_factor: float | None
+    actuators: str = "ideal"
+    motors: MotorMetrics | None = None
 
     def to_json(self) -> dict:
         """The figures as plain JSON values, keys in the order above (the content of ``summary.json``)."""
@@ -178,4 +183,6 @@ def summarize(
         events=result.events_json(),
         wall_time_s=wall_time,
         real_time_factor=float(t[-1] / wall_time) if wall_time and wall_time > 0 else None,
+        actuators=robot.actuators.kind,
+        motors=motor_metrics(robot, result, flight["liftoff_time_s"]),
     )
