@@ -159,14 +159,23 @@ def signals_figure(result, torque_limit: float = 20.0):
 
 
 def save_jump_figures(robot: Jumpbot, result, out_dir: str | Path, plan=None) -> dict[str, Path]:
-    """Write configurations.png, com.png and signals.png into ``out_dir``; returns their paths."""
+    """Write configurations.png, com.png, signals.png (and motors.png for geared motors) into ``out_dir``.
+
+    Returns the paths written, by name.
+    """
+    from .motor_plots import motor_figure
+
     out = Path(out_dir)
     paths = {}
-    for name, fig in (
+    figures = [
         ("configurations", configuration_figure(robot, result)),
         ("com", com_figure(result, plan)),
         ("signals", signals_figure(result, float(robot.torque_limit.max()))),
-    ):
+        ("motors", motor_figure(robot, result)),
+    ]
+    for name, fig in figures:
+        if fig is None:
+            continue
         path = out / f"{name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
