@@ -380,7 +380,7 @@ def test_a_run_that_makes_no_progress_is_stopped_with_an_error(robot, monkeypatc
     """The step budget is a real guard: shrunk to nothing, an ordinary run must end in SimulationError."""
     from jumpbot_pin.simulation import simulator as hybrid
 
-    monkeypatch.setattr(hybrid, "_MAX_STEPS_PER_SAMPLE", 1e-4)
+    monkeypatch.setattr(hybrid, "MAX_STEPS_PER_SAMPLE", 1e-4)
     q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
     with pytest.raises(SimulationError, match="no progress"):
         simulate(robot, lambda t, phase, q, v: np.zeros(3), q0, np.zeros(6), 1.0, phase="air")

@@ -7,41 +7,24 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidArgumentError
+from .events import EVENT_KINDS, Event, EventKind, details_from_json
 
 __all__ = ["EVENT_KINDS", "Event", "SimulationResult"]
-
-#: Every kind of event a simulation can log.
-EVENT_KINDS = frozenset(
-    {"liftoff", "touchdown", "slip", "heel_contact", "fall", "joint_limit", "torque_limit", "end"}
-)
 
 _FORMAT = "jumpbot-simulation-1"
 
 
-class Event(NamedTuple):
-    """One event of a simulation: ``t, kind, details = event``.
-
-    Attributes:
-        time: when it happened, s (located by root finding to ~1e-12 s for crossings of the state).
-        kind: one of :data:`EVENT_KINDS`.
-        details: what happened, as plain numbers and strings (e.g. ``{"point": "knee_point"}``).
-    """
-
-    time: float
-    kind: str
-    details: dict
-
-
 def to_json_compatible(value: Any) -> Any:
-    """``value`` with numpy scalars and arrays turned into Python numbers and lists (for JSON)."""
-    if isinstance(value, dict):
+    """``value`` with mappings (event details too), numpy scalars and arrays as plain JSON values."""
+    if isinstance(value, Mapping):
         return {str(k): to_json_compatible(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [to_json_compatible(v) for v in value]
@@ -165,7 +148,7 @@ class SimulationResult:
         meta = {
             "format": _FORMAT,
             # repr of floats round-trips exactly through JSON's number syntax
-            "events": [[float(e.time), e.kind, to_json_compatible(e.details)] for e in self.events],
+            "events": [[float(e.time), str(e.kind), to_json_compatible(e.details)] for e in self.events],
             "settings": to_json_compatible(self.settings),
         }
         np.savez(path, _meta=np.array(json.dumps(meta)), **arrays)
@@ -183,7 +166,13 @@ class SimulationResult:
             raise InvalidArgumentError("path", f"not a saved simulation result ({exc})", str(path)) from None
         if meta.get("format") != _FORMAT:
             raise InvalidArgumentError("path", f"unknown result format {meta.get('format')!r}", str(path))
-        events = [Event(float(t), str(kind), dict(details)) for t, kind, details in meta["events"]]
+        try:
+            events = [
+                Event(float(t), EventKind(kind), details_from_json(kind, details))
+                for t, kind, details in meta["events"]
+            ]
+        except (TypeError, ValueError) as exc:
+            raise InvalidArgumentError("path", f"unreadable events ({exc})", str(path)) from None
         return cls(events=events, settings=meta["settings"], **arrays)
 
     def __len__(self) -> int:

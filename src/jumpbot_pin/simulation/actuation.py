@@ -1,0 +1,110 @@
+"""The motors between the controller and the equations of motion: checked, clipped, held torques.
+
+:class:`Actuation` calls the controller, checks its output (3 finite real numbers), clips it to
+± ``robot.torque_limit`` and holds the result as generalized forces of both models:
+
+    τ (3,) N m (ankle, knee, hip)   →   τ_ground = (0, τ) (4,),   τ_air = (0, 0, 0, τ) (6,)
+
+With a sampled controller the command is held between samples (zero-order hold); run continuously it is
+replaced at every integrator stage. :meth:`Actuation.count_clips` counts, per motor, every command that had
+to be clipped and reports the motors whose clipping has just started (a "torque_limit" event each).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..checks import as_real_array
+from ..control.protocol import Controller
+from ..dynamics.jumpbot import ACTUATED_JOINTS, Phase
+from ..errors import InvalidArgumentError, SimulationError
+from .events import TorqueLimitDetails
+
+__all__ = ["Actuation"]
+
+
+class Actuation:
+    """The controller's torque as the models see it (see the module docstring).
+
+    Args:
+        controller: ``controller(t, phase, q, v) -> tau``.
+        limit: (3,) torque limits, N m.
+
+    Attributes:
+        tau: (3,) the applied (clipped) torque; a fresh array at every new command (logged rows keep it).
+        ground_tau: (4,) and air_tau: (6,) the same as generalized forces, updated in place.
+        raw: (3,) the controller's last command before clipping.
+        clips: (3,) int64, how many commands were clipped, per motor.
+    """
+
+    def __init__(self, controller: Controller, limit: np.ndarray) -> None:
+        self.controller = controller
+        self.limit = np.array(limit, dtype=float)
+        self._limit_list = self.limit.tolist()
+        self.tau = np.zeros(3)
+        self.ground_tau = np.zeros(4)
+        self.air_tau = np.zeros(6)
+        self.raw = np.zeros(3)
+        self.within_limits = True
+        self.clipping = np.zeros(3, dtype=bool)
+        self._clipping_any = False
+        self.clips = np.zeros(3, dtype=np.int64)
+
+    def command(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The controller's torque at (t, q (6,), v (6,)), checked and kept in ``raw``; clipped if needed.
+
+        Raises:
+            SimulationError: the output is not 3 finite real numbers (with the time).
+        """
+        out = self.controller(t, phase, q, v)
+        if type(out) is np.ndarray and out.dtype == np.float64:
+            raw = out.copy()
+        else:
+            try:
+                raw = np.array(as_real_array(out, "tau", "3 real numbers"))
+            except InvalidArgumentError as exc:
+                raise SimulationError(
+                    f"the controller's output is not 3 real numbers ({exc.problem})", t
+                ) from None
+        if raw.shape != (3,):
+            raise SimulationError(f"the controller returned an array of shape {raw.shape}, expected (3,)", t)
+        a, b, c = raw.tolist()
+        if not math.isfinite(a + b + c):
+            raise SimulationError(f"the controller returned non-finite torques {raw.tolist()}", t)
+        self.raw = raw
+        la, lb, lc = self._limit_list
+        self.within_limits = -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc
+        if self.within_limits:
+            return raw
+        return np.clip(raw, -self.limit, self.limit)
+
+    def hold(self, tau: np.ndarray) -> None:
+        """Apply ``tau`` (3,) from now on, to both models."""
+        self.tau = tau
+        self.ground_tau[1:] = tau
+        self.air_tau[3:] = tau
+
+    def update(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> None:
+        """Ask the controller and hold its (clipped) torque: one sample of the zero-order hold."""
+        self.hold(self.command(t, phase, q, v))
+
+    def count_clips(self) -> list[TorqueLimitDetails]:
+        """Count the clipped motors of the command now held; the details of each clipping that starts now."""
+        if self.within_limits:
+            if self._clipping_any:
+                self.clipping = np.zeros(3, dtype=bool)
+                self._clipping_any = False
+            return []
+        over = np.abs(self.raw) > self.limit
+        self._clipping_any = True
+        self.clips += over
+        starts = over & ~self.clipping
+        self.clipping = over
+        if not starts.any():
+            return []
+        return [
+            TorqueLimitDetails(ACTUATED_JOINTS[j], float(self.raw[j]), float(self.limit[j]))
+            for j in np.flatnonzero(starts)
+        ]

@@ -1,0 +1,244 @@
+"""What a simulation logs at an event: its kind (:class:`EventKind`) and typed details, one class per kind.
+
+Every details class is a frozen dataclass and a read-only :class:`~collections.abc.Mapping` over its JSON
+object, so ``event.details["Fz"]``, ``.get("at_sample")`` and ``.items()`` read it like the plain dict that
+is saved. ``to_json()`` gives that dict: the fields in declaration order, tuples as lists, enums as their
+string values; a flag (``at_sample``, ``immediate``, ``forced``) appears only when it is true.
+
+    kind          details                                         units
+    liftoff       Fx, Fz, x [, at_sample] [, immediate]           N, N, m (x: the tip)
+    touchdown     x, tip_velocity (vx, vz), impulse (Px, Pz),      m, m/s, N s, J
+                  energy_loss [, forced]
+    heel_contact  point, x, phase [, at_sample]                   x of the point, m
+    fall          point, x, phase [, at_sample]
+    joint_limit   joint, bound ("lower"/"upper"), limit, value    rad
+                  [, at_sample]
+    slip          Fx, Fz, ratio |Fx|/Fz, mu [, at_sample]         N, N, -, -
+    torque_limit  joint, requested, limit                         N m
+    end           reason ("t_final" or the kind that stopped the run)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, fields
+from enum import Enum, StrEnum
+from typing import Any, NamedTuple
+
+from ..dynamics.jumpbot import Phase
+
+__all__ = [
+    "EVENT_KINDS",
+    "ContactDetails",
+    "EndDetails",
+    "Event",
+    "EventDetails",
+    "EventKind",
+    "GuardDetails",
+    "JointLimitDetails",
+    "LiftoffDetails",
+    "SlipDetails",
+    "TorqueLimitDetails",
+    "TouchdownDetails",
+    "details_from_json",
+]
+
+
+class EventKind(StrEnum):
+    """The kinds of event a simulation logs (a ``str``: ``EventKind.LIFTOFF == "liftoff"``)."""
+
+    LIFTOFF = "liftoff"
+    TOUCHDOWN = "touchdown"
+    SLIP = "slip"
+    HEEL_CONTACT = "heel_contact"
+    FALL = "fall"
+    JOINT_LIMIT = "joint_limit"
+    TORQUE_LIMIT = "torque_limit"
+    END = "end"
+
+
+#: Every kind of event a simulation can log, as plain strings.
+EVENT_KINDS = frozenset(kind.value for kind in EventKind)
+
+
+def flag() -> Any:
+    """A boolean field, keyword-only, written to JSON (after the other fields) only when it is true."""
+    return field(default=False, kw_only=True, metadata={"flag": True})
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, Enum):
+        return value.value
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+class EventDetails(Mapping):
+    """Base of the typed details: a read-only mapping over :meth:`to_json` (same keys, same order)."""
+
+    __slots__ = ()
+
+    def to_json(self) -> dict:
+        """The details as the JSON object written to files: the fields in order, then the true flags."""
+        out, flags = {}, {}
+        for f in fields(self):  # type: ignore[arg-type]  (every subclass is a dataclass)
+            value = getattr(self, f.name)
+            if not f.metadata.get("flag"):
+                out[f.name] = _json_value(value)
+            elif value:
+                flags[f.name] = True
+        out.update(flags)
+        return out
+
+    @classmethod
+    def from_json(cls, data: Mapping) -> EventDetails:
+        """The details from their JSON object (lists become tuples)."""
+        return cls(**{key: tuple(v) if isinstance(v, list) else v for key, v in data.items()})
+
+    def __getitem__(self, key: str) -> Any:
+        return self.to_json()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.to_json())
+
+    def __len__(self) -> int:
+        return len(self.to_json())
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.to_json()})"
+
+
+#: the decorator of every details class: frozen, compared (and printed) through its JSON object
+details = dataclass(frozen=True, eq=False, repr=False)
+
+
+@details
+class GuardDetails(EventDetails):
+    """Details of an event found by a guard; ``at_sample``: found right after a new torque sample."""
+
+    at_sample: bool = flag()
+
+
+@details
+class LiftoffDetails(GuardDetails):
+    """The foot leaves the floor.
+
+    Attributes:
+        Fx, Fz: the ground reaction at that instant, N.
+        x: where the tip was, m.
+        immediate: at once after a touchdown (Fz ≤ 0 right after the impact).
+    """
+
+    Fx: float
+    Fz: float
+    x: float
+    immediate: bool = flag()
+
+
+@details
+class TouchdownDetails(EventDetails):
+    """The foot tip reaches the floor.
+
+    Tip x m, its velocity (vx, vz) m/s just before, the impulse of the floor (Px, Pz) N s, the kinetic
+    energy lost in the plastic impact J; ``forced``: the tip went into the floor right after leaving it
+    (the foot is then held on the floor).
+    """
+
+    x: float
+    tip_velocity: tuple[float, float]
+    impulse: tuple[float, float]
+    energy_loss: float
+    forced: bool = flag()
+
+
+@details
+class ContactDetails(GuardDetails):
+    """A named point reaches the floor ("heel_contact" for the heel, "fall" for the others).
+
+    The point's name, its x (m) and the phase it happened in.
+    """
+
+    point: str
+    x: float
+    phase: Phase
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phase", Phase(self.phase))
+
+
+@details
+class JointLimitDetails(GuardDetails):
+    """A coordinate reaches a URDF limit: its name, which bound ("lower", "upper"), the bound and its value.
+
+    (m for q1, q2; rad for the angles).
+    """
+
+    joint: str
+    bound: str
+    limit: float
+    value: float
+
+
+@details
+class SlipDetails(GuardDetails):
+    """Friction is exceeded, |Fx| > μ Fz while Fz carries load: (Fx, Fz) N, |Fx|/Fz (inf if Fz ≤ 0), μ."""
+
+    Fx: float
+    Fz: float
+    ratio: float
+    mu: float
+
+
+@details
+class TorqueLimitDetails(EventDetails):
+    """A motor's command starts being clipped: the joint, the requested torque and the limit, N m."""
+
+    joint: str
+    requested: float
+    limit: float
+
+
+@details
+class EndDetails(EventDetails):
+    """The run is over: "t_final", or the kind of the event that stopped it."""
+
+    reason: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "reason", str(_json_value(self.reason)))
+
+
+_DETAILS: dict[EventKind, type[EventDetails]] = {
+    EventKind.LIFTOFF: LiftoffDetails,
+    EventKind.TOUCHDOWN: TouchdownDetails,
+    EventKind.SLIP: SlipDetails,
+    EventKind.HEEL_CONTACT: ContactDetails,
+    EventKind.FALL: ContactDetails,
+    EventKind.JOINT_LIMIT: JointLimitDetails,
+    EventKind.TORQUE_LIMIT: TorqueLimitDetails,
+    EventKind.END: EndDetails,
+}
+
+
+def details_from_json(kind: str, data: Mapping) -> EventDetails:
+    """Typed details of an event of ``kind`` from its JSON object (as written by ``to_json``).
+
+    Raises:
+        ValueError: unknown kind; TypeError: keys that do not belong to the kind.
+    """
+    return _DETAILS[EventKind(kind)].from_json(data)
+
+
+class Event(NamedTuple):
+    """One event of a simulation: ``t, kind, details = event``.
+
+    Attributes:
+        time: when it happened, s (located by root finding to ~1e-12 s for crossings of the state).
+        kind: an :class:`EventKind` (a ``str``, one of :data:`EVENT_KINDS`).
+        details: what happened, an :class:`EventDetails` of the kind (read like a dict, by key).
+    """
+
+    time: float
+    kind: str
+    details: Mapping

@@ -1,0 +1,240 @@
+"""The two phases of the hybrid model: their continuous dynamics (Eq. 1), state maps and guard vectors.
+
+    ground  y = (q3 … q6, q̇3 … q̇6) (8,), the foot tip pinned at ``pivot`` on the floor;
+            ẏ = (q̇, ABA₄(q, q̇, τ_ground)) on the 4-DOF model.
+    air     y = (q1 … q6, q̇1 … q̇6) (12,);  ẏ = (q̇, ABA₆(q, q̇, τ_air)) on the 6-DOF model.
+
+Each phase owns a Dormand–Prince stepper over its right-hand side: with a sampled controller the torque is
+the one held by :class:`~jumpbot_pin.simulation.actuation.Actuation`; run continuously the controller is
+asked at every evaluation. ``air_state(y)`` gives fresh air coordinates (q (6,), v (6,)) of a phase state
+(on the ground the tip at the pivot, at rest), the form the controller and the log see.
+
+A phase watches guard families (:mod:`~jumpbot_pin.simulation.guards`) laid out one after the other in its
+guard vector g (m,), and keeps their latches ``active`` (m,) bool. Families the previous phase watched too
+keep their latches across the switch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from ..dynamics.contact import pad_ground_state
+from ..dynamics.jumpbot import Jumpbot, Phase
+from ..numerics import DormandPrince
+from .actuation import Actuation
+from .guards import Entry, GuardFamily
+
+__all__ = ["AirPhase", "GroundPhase", "HybridPhase", "held_rhs"]
+
+
+def held_rhs(model: pin.Model, data: pin.Data, tau: np.ndarray):
+    """ẏ = f(t, y) = (q̇, ABA(q, q̇, τ)) (2 nq,) of y = (q, q̇) under the torque held in ``tau`` (nq,)."""
+    n = model.nq
+    aba, concatenate = pin.aba, np.concatenate
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        return concatenate((y[n:], aba(model, data, y[:n], y[n:], tau)))
+
+    return rhs
+
+
+class HybridPhase:
+    """What both phases share: the guard vector of their families, its latches, entry and location."""
+
+    phase: Phase
+
+    def __init__(
+        self, model: pin.Model, tau: np.ndarray, actuation: Actuation, sampled: bool, rtol: float, atol: float
+    ) -> None:
+        self.model = model
+        self.data = model.createData()
+        self.tau = tau  # the held torque as this model's generalized force (updated in place)
+        self.actuation = actuation
+        self.nq = model.nq
+        self.rhs_held = held_rhs(model, self.data, tau)
+        self.stepper = DormandPrince(self.rhs_held if sampled else self.rhs_live, 2 * model.nq, rtol, atol)
+        self.families: tuple[GuardFamily, ...] = ()
+        self.active = np.zeros(0, dtype=bool)
+        self.watchers: list = []
+        self.sample_checks: list = []
+        self._evaluators: list = []
+        self._owner: list[tuple[GuardFamily, int]] = []
+        self._signs = None
+        self._carry: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def rhs_live(self, t: float, y: np.ndarray) -> np.ndarray:
+        """ẏ with the controller asked at (t, y)."""
+        self.actuation.update(t, self.phase, *self.air_state(y))
+        return self.rhs_held(t, y)
+
+    def air_q(self, y: np.ndarray) -> np.ndarray:
+        """Air configuration (6,) of the phase state y: a view or a buffer, valid until the next call."""
+        raise NotImplementedError
+
+    def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh air coordinates (q (6,), v (6,)) of the phase state y."""
+        raise NotImplementedError
+
+    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The phase state of air coordinates (q (6,), v (6,)) (a run's start)."""
+        raise NotImplementedError
+
+    def watch(self, families: Sequence[GuardFamily]) -> None:
+        """Lay out the guard vector: ``families`` in this order, each at the offset of its first value."""
+        self.families = tuple(families)
+        offsets, size = [], 0
+        for family in self.families:
+            offsets.append(size)
+            size += family.size
+        self.size = size
+        self.offsets = dict(zip(self.families, offsets, strict=True))
+        self.guards = [guard for family in self.families for guard in family.guards]
+        self._owner = [(f, o) for f, o in zip(self.families, offsets, strict=True) for _ in range(f.size)]
+        self._evaluators = [(f.evaluate, o) for f, o in zip(self.families, offsets, strict=True)]
+        self.watchers = [(f.watch, o) for f, o in zip(self.families, offsets, strict=True) if f.watches]
+        self.sample_checks = [
+            (f, o) for f, o in zip(self.families, offsets, strict=True) if f.torque_dependent
+        ]
+        signs = np.array([-float(guard.direction) for guard in self.guards])
+        self._signs = None if np.all(signs == 1.0) else signs
+        self.active = np.zeros(size, dtype=bool)
+        self._scratch = np.empty(size)
+
+    # -- guard values -----------------------------------------------------------------------------
+    def guard_values(self, y: np.ndarray, dy: np.ndarray | None) -> np.ndarray:
+        """The guard vector g (m,) at the phase state y with ẏ = dy (a fresh array)."""
+        out = np.empty(self.size)
+        q = self.air_q(y)
+        for evaluate, offset in self._evaluators:
+            evaluate(q, y, dy, out, offset)
+        if self._signs is not None:
+            out *= self._signs
+        return out
+
+    def guard_value(self, i: int, t: float, y: np.ndarray) -> float:
+        """g_i at (t, y) for event location: only guard i's family, ẏ only if that family reads it."""
+        family, offset = self._owner[i]
+        dy = self.stepper.rhs(t, y) if family.needs_derivative else None
+        family.evaluate(self.air_q(y), y, dy, self._scratch, offset)
+        value = self._scratch[i]
+        return float(value if self._signs is None else value * self._signs[i])
+
+    def ends_step(self, i: int) -> bool:
+        """Whether guard i's onset in this step is taken at the step end (see ``GuardFamily.ends_step``)."""
+        family, offset = self._owner[i]
+        return family.ends_step(i - offset)
+
+    def family_of(self, i: int) -> tuple[GuardFamily, int]:
+        """(family, index within it) of guard i."""
+        family, offset = self._owner[i]
+        return family, i - offset
+
+    # -- latches ----------------------------------------------------------------------------------
+    def begin(
+        self,
+        t: float,
+        y: np.ndarray,
+        dy: np.ndarray,
+        previous: HybridPhase | None,
+        forced: bool,
+        released: bool,
+    ) -> list[int]:
+        """Start this phase at (t, y): new latches (carried from ``previous``), the families' entry rules.
+
+        Returns the guards that fire at once (indices).
+        """
+        values = self.guard_values(y, dy)
+        latch = np.zeros(self.size, dtype=bool)
+        if previous is not None:
+            dst, src = self._carried_from(previous)
+            latch[dst] = previous.active[src]
+        entry = Entry(t, y, dy, values, values <= 0.0, latch, self.active, forced, released)
+        onsets: list[int] = []
+        for family in self.families:
+            onsets.extend(family.enter(entry, self.offsets[family]))
+        self.active = latch
+        return onsets
+
+    def _carried_from(self, previous: HybridPhase) -> tuple[np.ndarray, np.ndarray]:
+        key = id(previous)
+        if key not in self._carry:
+            dst, src = [], []
+            for family in self.families:
+                if family in previous.offsets:
+                    here, there = self.offsets[family], previous.offsets[family]
+                    dst.extend(range(here, here + family.size))
+                    src.extend(range(there, there + family.size))
+            self._carry[key] = (np.array(dst, dtype=int), np.array(src, dtype=int))
+        return self._carry[key]
+
+    def after_sample(self, y: np.ndarray, dy: np.ndarray) -> list[int]:
+        """Onsets of the torque-dependent guards right after a new torque sample."""
+        onsets: list[int] = []
+        q = self.air_q(y)
+        for family, offset in self.sample_checks:
+            onsets.extend(family.after_sample(q, y, dy, self.active, offset))
+        return onsets
+
+
+class GroundPhase(HybridPhase):
+    """Stance: the 4-DOF model with the foot tip pinned at ``pivot`` (2,) on the floor."""
+
+    phase = Phase.GROUND
+
+    def __init__(self, robot: Jumpbot, actuation: Actuation, sampled: bool, rtol: float, atol: float):
+        super().__init__(robot.ground.model, actuation.ground_tau, actuation, sampled, rtol, atol)
+        self.air_model = robot.air.model
+        self.air_data = self.air_model.createData()
+        self.air_tau = actuation.air_tau
+        self.pivot = np.zeros(2)
+        self._q = np.zeros(6)  # air configuration buffer, the pivot in [0:2]
+
+    def pin_at(self, pivot: np.ndarray) -> None:
+        """Pin the foot tip at ``pivot`` = (x, z), m."""
+        self.pivot = np.array(pivot, dtype=float)
+        self._q[:2] = self.pivot
+
+    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(q3 … q6, q̇3 … q̇6), the tip pinned at (q1, q2)."""
+        self.pin_at(q[:2])
+        return np.concatenate((q[2:], v[2:]))
+
+    def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh (q (6,), v (6,)): the tip at the pivot, at rest."""
+        return pad_ground_state(y[:4], y[4:], self.pivot)
+
+    def air_q(self, y: np.ndarray) -> np.ndarray:
+        """Air configuration (6,) in a buffer of this phase."""
+        q = self._q
+        q[2:] = y[:4]
+        return q
+
+    def tip_lift(self, y: np.ndarray) -> float:
+        """Vertical acceleration of the foot tip of the ground state y (8,) if released (air ABA), m/s²."""
+        q = np.concatenate((self.pivot, y[:4]))
+        v = np.concatenate((np.zeros(2), y[4:]))
+        return float(pin.aba(self.air_model, self.air_data, q, v, self.air_tau)[1])
+
+
+class AirPhase(HybridPhase):
+    """Flight: the 6-DOF model."""
+
+    phase = Phase.AIR
+
+    def __init__(self, robot: Jumpbot, actuation: Actuation, sampled: bool, rtol: float, atol: float):
+        super().__init__(robot.air.model, actuation.air_tau, actuation, sampled, rtol, atol)
+
+    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(q, q̇) (12,)."""
+        return np.concatenate((q, v))
+
+    def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh copies (q (6,), v (6,))."""
+        return y[:6].copy(), y[6:].copy()
+
+    def air_q(self, y: np.ndarray) -> np.ndarray:
+        """The configuration q (6,), a view of y."""
+        return y[:6]
