@@ -86,6 +86,44 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The actuator model the command line uses unless told otherwise.
+DEFAULT_ACTUATORS = "ideal"
+
+
+def _add_actuator_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that choose the motors: the model and the figures that override its data file."""
+    parser.add_argument(
+        "--actuator",
+        choices=("re40", "ideal"),
+        default=DEFAULT_ACTUATORS,
+        help="motor model: re40 (Maxon RE 40 through gear 8: torque-speed envelope, current limit, rotor "
+        f"inertia, heat) or ideal (+-20 N m at any speed, as in the paper) (default {DEFAULT_ACTUATORS})",
+    )
+    parser.add_argument(
+        "--supply-voltage", type=_positive, default=None, help="re40: supply voltage, V (default 48)"
+    )
+    parser.add_argument(
+        "--current-limit", type=_positive, default=None, help="re40: amplifier current limit, A (default 40)"
+    )
+    parser.add_argument(
+        "--gear-efficiency",
+        type=_positive,
+        default=None,
+        help="re40: gear efficiency in (0, 1] (default 0.85)",
+    )
+
+
+def _load_robot(args):
+    from .dynamics.jumpbot import load
+
+    return load(
+        actuators=args.actuator,
+        supply_voltage=args.supply_voltage,
+        current_limit=args.current_limit,
+        gear_efficiency=args.gear_efficiency,
+    )
+
+
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``jumpbot`` command."""
     parser = _Parser(
@@ -96,6 +134,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
     jump = sub.add_parser("jump", help="simulate a vertical jump and write its outputs")
     _add_target_arguments(jump)
+    _add_actuator_arguments(jump)
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
     jump.add_argument(
         "--control-rate",
@@ -123,8 +162,10 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
     plan = sub.add_parser("plan", help="check a jump's feasibility (torques) without simulating")
     _add_target_arguments(plan)
+    _add_actuator_arguments(plan)
 
-    sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG)")
+    model = sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG, motors)")
+    _add_actuator_arguments(model)
     return parser
 
 
@@ -137,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code) if isinstance(exc.code, int) else 2
     try:
         if args.command == "model":
-            return _model()
+            return _model(args)
         if args.command == "plan":
             return _plan(args)
         return _jump(args)
@@ -170,28 +211,37 @@ def _target(args):
     return JumpTarget(height=height, push_off_duration=args.duration, rise=args.rise)
 
 
-def _model() -> int:
-    from .dynamics.jumpbot import load
+def _model(args) -> int:
     from .output.model_summary import model_summary
 
-    print(model_summary(load()))
+    print(model_summary(_load_robot(args)))
     return 0
 
 
 def _plan(args) -> int:
-    from .dynamics.jumpbot import load
-    from .planning.feasibility import plan_push_off
+    from .planning.feasibility import plan_push_off, worst_torque_point
 
-    robot = load()
+    robot = _load_robot(args)
     target = _target(args)
     plan = plan_push_off(robot, target)
     used = plan.target
     peak = ", ".join(f"{n} {v:.1f}" for n, v in zip(("ankle", "knee", "hip"), plan.peak_torque, strict=True))
-    print(
+    head = (
         f"feasible: {used.height:.3f} m jump, push-off {plan.duration:.3f} s, take-off "
-        f"{plan.takeoff_velocity:.2f} m/s, peak torques (N m) {peak} (allowed {used.usable_torque:.1f}: "
-        f"limit {used.torque_limit:.1f} less {used.torque_margin:.1f} for feedback)"
+        f"{plan.takeoff_velocity:.2f} m/s, peak torques (N m) {peak}"
     )
+    if robot.actuators.kind == "ideal":
+        print(
+            f"{head} (allowed {used.usable_torque:.1f}: limit {used.torque_limit:.1f} less "
+            f"{used.torque_margin:.1f} for feedback)"
+        )
+    else:
+        w = worst_torque_point(robot, used, plan)
+        print(
+            f"{head}; closest to the RE 40 envelope: {w.joint} {w.torque:.1f} N m at {w.speed:.1f} rad/s "
+            f"where it gives {w.available:.1f} ({w.slack:.2f} N m to spare beyond the "
+            f"{used.torque_margin:.1f} kept for feedback)"
+        )
     return 0
 
 
@@ -216,14 +266,13 @@ def _progress_bar(mode: str, t_final: float):
 
 
 def _jump(args) -> int:
-    from .dynamics.jumpbot import load
     from .jump.run import run_jump
     from .output.run_folder import OutputFolder
 
     out: Path = args.out
     html: Path | None = args.html
     with OutputFolder(out, extra=[html] if html is not None else []) as folder:  # checked and locked
-        robot = load()
+        robot = _load_robot(args)
         target = _target(args)
         bar, update = _progress_bar(args.progress, args.t_final)
         start = time.perf_counter()

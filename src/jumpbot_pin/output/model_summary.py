@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..description import JUMPBOT_LINKS
-from ..dynamics.jumpbot import Jumpbot
+from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot
 
-__all__ = ["flat_foot_angle", "standing_pose", "link_table", "model_summary"]
+__all__ = ["flat_foot_angle", "standing_pose", "link_table", "model_summary", "actuator_table"]
 
 
 def standing_pose(robot: Jumpbot) -> np.ndarray:
@@ -71,5 +71,32 @@ def model_summary(robot: Jumpbot) -> str:
         f"{robot.ground.joint_names}",
         f"standing on a flat foot (q3..q6 = {np.round(q, 4).tolist()} rad): COG x = {com[0]:.4f} m, "
         f"z = {com[1]:.4f} m (foot tip at the origin)",
+        "",
     ]
-    return "\n".join(lines)
+    return "\n".join(lines + actuator_table(robot))
+
+
+def actuator_table(robot: Jumpbot) -> list[str]:
+    """Lines describing the joint motors: their figures at the joint, or the ideal torque sources."""
+    actuators = robot.actuators
+    if actuators.kind == "ideal":
+        return [f"actuators: ideal torque sources of +-{robot.torque_limit.tolist()} N m at any speed"]
+    lines = [
+        f"actuators: {actuators.parameters[0].motor.name}, through the URDF's transmissions",
+        "joint  gear  eff.  supply/V  I_max/A  stall/N m  no-load/(rad/s)  armature/kg m^2  continuous/N m",
+    ]
+    for name, p, stall, speed, armature in zip(
+        ACTUATED_JOINTS,
+        actuators.parameters,
+        actuators.stall_torque,
+        actuators.no_load_speed,
+        actuators.armature,
+        strict=True,
+    ):
+        continuous = (
+            p.gear_ratio * p.gear_efficiency * p.motor.torque_constant * p.motor.max_continuous_current
+        )
+        lines.append(
+            f"{name:<6} {p.gear_ratio:4g}  {p.gear_efficiency:4.2f}  {p.supply_voltage:8.1f}  {p.current_limit:7.1f}  {stall:9.2f}  {speed:15.1f}  {armature:15.3e}  {continuous:14.2f}"
+        )
+    return lines
