@@ -97,6 +97,7 @@ def actuator_table(robot: Jumpbot) -> list[str]:
             p.gear_ratio * p.gear_efficiency * p.motor.torque_constant * p.motor.max_continuous_current
         )
         lines.append(
-            f"{name:<6} {p.gear_ratio:4g}  {p.gear_efficiency:4.2f}  {p.supply_voltage:8.1f}  {p.current_limit:7.1f}  {stall:9.2f}  {speed:15.1f}  {armature:15.3e}  {continuous:14.2f}"
+            f"{name:<6} {p.gear_ratio:4g}  {p.gear_efficiency:4.2f}  {p.supply_voltage:8.1f}  "
+            f"{p.current_limit:7.1f}  {stall:9.2f}  {speed:15.1f}  {armature:15.3e}  {continuous:14.2f}"
         )
     return lines
