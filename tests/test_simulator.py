@@ -419,3 +419,153 @@ def test_random_drops_and_pushes_end_with_a_result_or_a_clear_error(robot):
             continue
         assert np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.v))
         assert result.events[-1].kind == "end"
+
+
+# -- the pieces: event kinds, typed details, settings, phases and guards ------------------------
+def test_event_kinds_are_a_string_enum_with_the_logged_values():
+    from jumpbot_pin.simulation import EVENT_KINDS, EventKind
+
+    assert EVENT_KINDS == frozenset(kind.value for kind in EventKind)
+    assert EVENT_KINDS == {
+        "liftoff",
+        "touchdown",
+        "slip",
+        "heel_contact",
+        "fall",
+        "joint_limit",
+        "torque_limit",
+        "end",
+    }
+    assert all(type(kind) is str for kind in EVENT_KINDS)
+    assert EventKind.LIFTOFF == "liftoff" and EventKind("heel_contact") is EventKind.HEEL_CONTACT
+
+
+def test_controller_is_called_with_phase_members(robot):
+    from jumpbot_pin.dynamics import Phase
+
+    seen = set()
+    q_pose = balanced(robot, (-0.5, 0.9, -0.4))
+    pd = joint_pd(robot, q_pose[3:], kp=50.0, kd=1.0)
+
+    def controller(t, phase, q, v):
+        seen.add((type(phase), str(phase)))
+        return pd(t, phase, q, v)
+
+    q0 = q_pose + np.array([0.0, 0.02, 0.0, 0.0, 0.0, 0.0])
+    simulate(robot, controller, q0, np.zeros(6), 0.1, "air", stop_on=())
+    assert seen == {(Phase, "air"), (Phase, "ground")}
+
+
+def test_event_details_are_typed_and_read_like_the_saved_dicts(robot):
+    from jumpbot_pin.simulation.events import EndDetails, EventDetails, TouchdownDetails
+
+    q0, result = stiff_drop(robot, 0.05)
+    touchdown = result.first_event("touchdown")
+    assert isinstance(touchdown.details, TouchdownDetails) and isinstance(touchdown.details, EventDetails)
+    assert list(touchdown.details) == ["x", "tip_velocity", "impulse", "energy_loss"]  # no "forced"
+    assert touchdown.details["tip_velocity"] == list(touchdown.details.tip_velocity)
+    assert touchdown.details.get("forced") is None and "forced" not in touchdown.details
+    assert dict(touchdown.details) == touchdown.details.to_json() == touchdown.details
+    assert isinstance(result.events[-1].details, EndDetails) and result.end_reason == "touchdown"
+    for event, plain in zip(result.events, result.events_json(), strict=True):
+        assert plain == {"time_s": event.time, "kind": str(event.kind), "details": event.details.to_json()}
+        assert type(plain["kind"]) is str
+
+
+def test_saved_events_are_plain_json_and_load_typed(robot, tmp_path):
+    import json
+
+    from jumpbot_pin.simulation.events import LiftoffDetails, details_from_json
+
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    result = simulate(robot, joint_pd(robot, q0[3:] + 0.2, kp=40.0, kd=1.0), q0, np.zeros(6), 0.3, stop_on=())
+    path = result.save(tmp_path / "run")
+    meta = json.loads(str(np.load(path)["_meta"]))
+    assert [kind for _, kind, _ in meta["events"]] == [str(e.kind) for e in result.events]
+    for (_, kind, details), event in zip(meta["events"], result.events, strict=True):
+        assert details == event.details.to_json()
+        assert details_from_json(kind, details) == event.details
+    # a file whose events were written as plain dicts (as before the details were typed) loads typed too
+    old_style = SimulationResult(
+        **{f: getattr(result, f) for f in result.__dataclass_fields__ if f != "events"},
+        events=[Event(e.time, str(e.kind), dict(e.details)) for e in result.events],
+    )
+    loaded = SimulationResult.load(old_style.save(tmp_path / "old"))
+    assert loaded.events == result.events
+    liftoffs = loaded.events_of("liftoff")
+    assert liftoffs and all(isinstance(e.details, LiftoffDetails) for e in liftoffs)
+
+
+def test_settings_are_one_checked_dataclass_and_a_plain_dict_in_the_result(robot):
+    import dataclasses
+
+    from jumpbot_pin.dynamics import Phase
+    from jumpbot_pin.simulation import EventKind, SimulationSettings
+
+    settings = SimulationSettings(0.5, "air", control_rate=None, stop_on=["touchdown"])
+    assert settings.phase is Phase.AIR and settings.stop_on == frozenset({EventKind.TOUCHDOWN})
+    assert not settings.sampled and settings.row_rate == settings.log_rate == 1000.0
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        settings.rtol = 1.0
+    for bad, argument in [
+        ({"t_final": 0.0}, "t_final"),
+        ({"phase": "water"}, "phase"),
+        ({"slip_min_load": -1.0}, "slip_min_load"),
+        ({"stop_on": "fall"}, "stop_on"),
+        ({"stop_on": {"end"}}, "stop_on"),
+        ({"atol": float("nan")}, "atol"),
+    ]:
+        with pytest.raises(InvalidArgumentError) as info:
+            SimulationSettings(**{"t_final": 1.0, **bad})
+        assert info.value.argument == argument
+    assert settings.for_robot(robot).slip_min_load == pytest.approx(0.02 * robot.mass * G, rel=1e-3)
+    q0, result = stiff_drop(robot, 0.02)
+    assert list(result.settings) == [
+        "t_final",
+        "phase",
+        "control_rate",
+        "log_rate",
+        "friction_coefficient",
+        "slip_min_load",
+        "stop_on",
+        "rtol",
+        "atol",
+        "q0",
+        "v0",
+    ]
+    assert type(result.settings["phase"]) is str and result.settings["stop_on"] == ["touchdown"]
+    assert all(type(kind) is str for kind in result.settings["stop_on"])
+    assert result.settings["q0"] == q0.tolist()
+
+
+def test_a_guard_added_to_a_phase_is_located_without_changing_the_loop(robot):
+    """Extensibility: one more guard family (an upward crossing of the knee angle) in both phases."""
+    from jumpbot_pin.simulation.events import EventKind, JointLimitDetails
+    from jumpbot_pin.simulation.guards import Crossing, Guard, GuardFamily
+    from jumpbot_pin.simulation.settings import SimulationSettings
+    from jumpbot_pin.simulation.simulator import HybridSimulator
+
+    knee_mark = 1.3
+
+    class KneeMark(GuardFamily):
+        guards = (Guard("knee.mark", EventKind.JOINT_LIMIT, direction=Crossing.UP),)
+
+        def evaluate(self, q, y, dy, out, offset):
+            out[offset] = q[4] - knee_mark  # rises through 0: stored negated by the phase
+
+        def details(self, j, phase, q, y, dy, at_sample):
+            return JointLimitDetails("knee", "upper", knee_mark, float(q[4]), at_sample=at_sample)
+
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    settings = SimulationSettings(0.3, stop_on=frozenset({"joint_limit"})).for_robot(robot)
+    sim = HybridSimulator(robot, joint_pd(robot, [-0.7, 1.5, -0.6], kp=40.0, kd=1.0), settings)
+    mark = KneeMark()
+    for phase in sim.phases.values():  # (this push lifts the foot at once: the knee passes in the air)
+        phase.watch((*phase.families, mark))
+    result = sim.run(q0, np.zeros(6))
+    event = result.first_event("joint_limit")
+    assert event is not None and event.details["joint"] == "knee" and result.end_reason == "joint_limit"
+    assert abs(result.q[-1, 4] - knee_mark) < 1e-9 and result.t[-1] == event.time
+    earlier = result.t < event.time
+    assert np.all(result.q[earlier, 4] < knee_mark)
+    assert result.phase[-1] == "air" and result.first_event("liftoff").time < event.time

@@ -149,7 +149,7 @@ class TipForces(GuardFamily):
         lift, slip = offset, offset + 1
         bad_lift, bad_slip = bool(entry.bad[lift]), bool(entry.bad[slip])
         hold = entry.forced or (bad_lift and self.ground.tip_lift(entry.y) <= 0.0)
-        self.hold = hold
+        self.hold, self.releasing = hold, False
         if hold:
             entry.latch[lift] = True
             bad_lift = False

@@ -127,7 +127,7 @@ class HybridSimulator:
         try:
             if not self.sampled:
                 self.account_clips(0.0, y)
-            y = self.enter(0.0, phase, y)
+            y = self.enter(0.0, phase, y)  # (it follows itself: its latches are all clear)
             while True:
                 if t >= next_sample:
                     y = self.sample(t, y, n_samples)
