@@ -2,20 +2,23 @@
 
 Every details class is a frozen dataclass and a read-only :class:`~collections.abc.Mapping` over its JSON
 object, so ``event.details["Fz"]``, ``.get("at_sample")`` and ``.items()`` read it like the plain dict that
-is saved. ``to_json()`` gives that dict: the fields in declaration order, tuples as lists, enums as their
-string values; a flag (``at_sample``, ``immediate``, ``forced``) appears only when it is true.
+is saved, and two details are equal when their JSON objects are. ``to_json()`` gives that dict: the fields
+in declaration order (tuples as lists, enums as their string values), then the flags (``at_sample``,
+``immediate``, ``forced``) that are true; a false flag is left out. ``details_from_json(kind, dict)`` is the
+inverse (``SimulationResult.load`` uses it, also for files written before the details were typed: their JSON
+is the same).
 
-    kind          details                                         units
-    liftoff       Fx, Fz, x [, at_sample] [, immediate]           N, N, m (x: the tip)
-    touchdown     x, tip_velocity (vx, vz), impulse (Px, Pz),      m, m/s, N s, J
-                  energy_loss [, forced]
-    heel_contact  point, x, phase [, at_sample]                   x of the point, m
-    fall          point, x, phase [, at_sample]
-    joint_limit   joint, bound ("lower"/"upper"), limit, value    rad
-                  [, at_sample]
-    slip          Fx, Fz, ratio |Fx|/Fz, mu [, at_sample]         N, N, -, -
-    torque_limit  joint, requested, limit                         N m
-    end           reason ("t_final" or the kind that stopped the run)
+    kind          class               JSON keys                                       units
+    liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate]           N, N, m (the tip)
+    touchdown     TouchdownDetails    x, tip_velocity [vx, vz], impulse [Px, Pz],     m, m/s, N s, J
+                                      energy_loss [, forced]
+    heel_contact  ContactDetails      point, x, phase [, at_sample]                   x of the point, m
+    fall          ContactDetails      point, x, phase [, at_sample]
+    joint_limit   JointLimitDetails   joint, bound ("lower"/"upper"), limit, value    m or rad
+                                      [, at_sample]
+    slip          SlipDetails         Fx, Fz, ratio = |Fx|/Fz, mu [, at_sample]       N, N, -, -
+    torque_limit  TorqueLimitDetails  joint, requested, limit                         N m
+    end           EndDetails          reason ("t_final" or the kind that stopped the run)
 """
 
 from __future__ import annotations
@@ -169,8 +172,9 @@ class ContactDetails(GuardDetails):
 
 @details
 class JointLimitDetails(GuardDetails):
-    """A coordinate reaches a URDF limit: its name, which bound ("lower", "upper"), the bound and its value.
+    """A coordinate reaches a URDF limit.
 
+    Its name (``AIR_JOINTS``), which bound ("lower" or "upper"), the bound and the coordinate's value there
     (m for q1, q2; rad for the angles).
     """
 

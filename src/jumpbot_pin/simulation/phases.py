@@ -7,11 +7,14 @@
 Each phase owns a Dormand–Prince stepper over its right-hand side: with a sampled controller the torque is
 the one held by :class:`~jumpbot_pin.simulation.actuation.Actuation`; run continuously the controller is
 asked at every evaluation. ``air_state(y)`` gives fresh air coordinates (q (6,), v (6,)) of a phase state
-(on the ground the tip at the pivot, at rest), the form the controller and the log see.
+(on the ground the tip at the pivot, at rest), the form the controller and the log see. On the ground,
+``tip_lift(y)`` = (ABA₆(q_air, q̇_air, τ_air))[1] is the tip's vertical acceleration if it were released
+(m/s²), which decides whether a foot with Fz ≤ 0 can leave the floor.
 
 A phase watches guard families (:mod:`~jumpbot_pin.simulation.guards`) laid out one after the other in its
 guard vector g (m,), and keeps their latches ``active`` (m,) bool. Families the previous phase watched too
-keep their latches across the switch.
+keep their latches across the switch. For event location ``guard_value(i, t, y)`` evaluates only guard i's
+family, and the right-hand side only when that family reads ẏ.
 """
 
 from __future__ import annotations
