@@ -101,7 +101,7 @@ class HybridSimulator:
         self.stop_on = settings.stop_on
         self.sampled = settings.sampled
         self.rate = settings.row_rate
-        self.actuation = Actuation(controller, robot.torque_limit)
+        self.actuation = Actuation(controller, robot.actuators)
         self.phases = robot_phases(robot, self.actuation, settings)
         self.log = Log(self.actuation)
         self.phase: HybridPhase | None = None
