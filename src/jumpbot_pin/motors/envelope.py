@@ -107,31 +107,41 @@ class GearedMotors:
             )
             for a in p
         ]
+        # per joint, for the hot path: (N η k_t, N k_t / η, k_t N / R, U / R, I_max, b, c)
+        self._fast = [
+            (n * eta * kt, n * kt / eta, kt * n / r, u / r, i_max, b, c)
+            for n, eta, kt, r, u, i_max, b, c in self._joints
+        ]
 
     # -- the envelope ---------------------------------------------------------------------------------
-    @staticmethod
-    def _ends(joint, w: float) -> tuple[float, float]:
-        n, eta, kt, r, u, i_max, b, c = joint
-        e = kt * n * w
-        hi = min(i_max, (u - e) / r)
-        lo = max(-i_max, (-u - e) / r)
+    def _ends(self, j: int, w: float) -> tuple[float, float]:
+        """(τ_min, τ_max) of joint j at joint speed w (see the module's equations)."""
+        driving, braking, back_emf, free, i_max, b, c = self._fast[j]
+        e = back_emf * w  # e / R
+        hi = free - e
+        if hi > i_max:
+            hi = i_max
+        lo = -free - e
+        if lo < -i_max:
+            lo = -i_max
         if hi < lo:  # driven beyond what the amplifier can brake: it saturates at the nearer end
             hi = lo = i_max if hi > 0 else -i_max
-        friction = b * w + (math.copysign(c, w) if w != 0.0 else 0.0)
-        t_hi = n * kt * hi * (eta if hi * w >= 0.0 else 1.0 / eta) - friction
-        t_lo = n * kt * lo * (eta if lo * w >= 0.0 else 1.0 / eta) - friction
+        friction = b * w + (math.copysign(c, w) if c and w != 0.0 else 0.0)
+        t_hi = hi * (driving if hi * w >= 0.0 else braking) - friction
+        t_lo = lo * (driving if lo * w >= 0.0 else braking) - friction
         return t_lo, t_hi
 
     def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """(τ_min (n,), τ_max (n,)) at joint speeds ω (n,) rad/s, N m."""
-        ends = [self._ends(joint, float(w)) for joint, w in zip(self._joints, np.ravel(omega), strict=True)]
+        ends = [self._ends(j, float(w)) for j, w in enumerate(np.ravel(omega))]
         return np.array([lo for lo, _ in ends]), np.array([hi for _, hi in ends])
 
     def clip(self, tau: list[float], omega: list[float]) -> tuple[list[float], bool]:
         """(τ within the envelope at ω, whether the envelope bound), torques and speeds as Python floats."""
         out, bound = list(tau), False
-        for j, joint in enumerate(self._joints):
-            lo, hi = self._ends(joint, omega[j])
+        ends = self._ends
+        for j in range(len(out)):
+            lo, hi = ends(j, omega[j])
             if out[j] > hi:
                 out[j], bound = hi, True
             elif out[j] < lo:
@@ -157,12 +167,7 @@ class GearedMotors:
         kt_n = np.array([kt * n for n, _, kt, *_ in self._joints])
         resistance = np.array([r for _, _, _, r, *_ in self._joints])
         voltage = resistance * current + kt_n * omega
-        ends = np.array(
-            [
-                [self._ends(joint, float(w)) for joint, w in zip(self._joints, row, strict=True)]
-                for row in omega
-            ]
-        )
+        ends = np.array([[self._ends(j, float(w)) for j, w in enumerate(row)] for row in omega])
         lo, hi = ends[..., 0], ends[..., 1]
         with np.errstate(divide="ignore", invalid="ignore"):
             utilisation = np.where(tau >= 0.0, tau / hi, tau / lo)

@@ -14,7 +14,6 @@ exactly: x(t + h) = e^{A h} x(t) + A⁻¹ (e^{A h} − I) b P. At steady state �
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import expm
 
 from .parameters import DCMotor
 
@@ -36,6 +35,13 @@ class ThermalModel:
             ]
         )
         self.b = np.array([1.0 / c_w, 0.0])
+        # A = V diag(λ) V⁻¹ (real, distinct, negative eigenvalues): e^{A h} = V diag(e^{λ h}) V⁻¹
+        self._eigenvalues, self._vectors = np.linalg.eig(self.A)
+        self._inverse = np.linalg.inv(self._vectors)
+
+    def transition(self, h: float) -> np.ndarray:
+        """e^{A h} (2, 2) for a step of h s."""
+        return (self._vectors * np.exp(self._eigenvalues * h)) @ self._inverse
 
     def rise(self, t: np.ndarray, loss: np.ndarray, start=(0.0, 0.0)) -> np.ndarray:
         """Temperature rises (ϑ_w, ϑ_h) (N, 2) K at the log times t (N,), s.
@@ -57,7 +63,7 @@ class ThermalModel:
                 continue
             step = cache.get(h)
             if step is None:
-                step = cache[h] = expm(self.A * h)
+                step = cache[h] = self.transition(h)
             x = step @ x + (step - np.eye(2)) @ a_inv_b * loss[k]
         return out
 

@@ -1,13 +1,23 @@
-"""The motors between the controller and the equations of motion: checked, clipped, held torques.
+"""The motors between the controller and the equations of motion: checked, limited, held torques.
 
-:class:`Actuation` calls the controller, checks its output (3 finite real numbers), clips it to
-± ``robot.torque_limit`` and holds the result as generalized forces of both models:
+:class:`Actuation` calls the controller, checks its output (3 finite real numbers), limits it to what the
+robot's actuators (:mod:`jumpbot_pin.motors`) can give and holds the result as generalized forces of both
+models:
 
     τ (3,) N m (ankle, knee, hip)   →   τ_ground = (0, τ) (4,),   τ_air = (0, 0, 0, τ) (6,)
 
 With a sampled controller the command is held between samples (zero-order hold); run continuously it is
-replaced at every integrator stage. :meth:`Actuation.count_clips` counts, per motor, every command that had
-to be clipped and reports the motors whose clipping has just started (a "torque_limit" event each).
+replaced at every integrator stage.
+
+- ideal actuators: the command is clipped to ± the effort limit once per command (the envelope does not
+  depend on the speed);
+- geared motors: the torque applied is the command limited to the envelope τ_min(ω) … τ_max(ω) at the
+  joint speeds ω of *every* right-hand-side evaluation (:meth:`Actuation.applied`), so the motor's
+  torque–speed line acts as physics between samples too; ``tau`` (what the log records) is the command
+  limited at the sample's own speeds.
+
+:meth:`Actuation.count_clips` counts, per motor, every command that the limit cut (at its sample) and
+reports the motors whose limiting has just started (a "torque_limit" event each).
 """
 
 from __future__ import annotations
@@ -30,19 +40,28 @@ class Actuation:
 
     Args:
         controller: ``controller(t, phase, q, v) -> tau``.
-        limit: (3,) torque limits, N m.
+        actuators: the robot's actuators (``robot.actuators``): ideal or geared motors.
 
     Attributes:
-        tau: (3,) the applied (clipped) torque; a fresh array at every new command (logged rows keep it).
+        tau: (3,) the applied (limited) torque at the command's instant; a fresh array at every new command
+            (logged rows keep it).
         ground_tau: (4,) and air_tau: (6,) the same as generalized forces, updated in place.
-        raw: (3,) the controller's last command before clipping.
-        clips: (3,) int64, how many commands were clipped, per motor.
+        raw: (3,) the controller's last command before limiting.
+        clips: (3,) int64, how many commands were limited, per motor.
+        speed_dependent: whether the limit depends on the joint speeds (geared motors): the phases then
+            limit the command at every evaluation through :meth:`applied`.
     """
 
-    def __init__(self, controller: Controller, limit: np.ndarray) -> None:
+    def __init__(self, controller: Controller, actuators) -> None:
         self.controller = controller
-        self.limit = np.array(limit, dtype=float)
+        self.actuators = actuators
+        self.speed_dependent = actuators.kind != "ideal"
+        self.limit = np.array(actuators.torque_limits(np.zeros(3))[1], dtype=float)
         self._limit_list = self.limit.tolist()
+        self._bounds = (-self.limit, self.limit)
+        self._raw_list = [0.0, 0.0, 0.0]
+        self._omega = [0.0, 0.0, 0.0]
+        self._clip = actuators.clip
         self.tau = np.zeros(3)
         self.ground_tau = np.zeros(4)
         self.air_tau = np.zeros(6)
@@ -74,11 +93,21 @@ class Actuation:
         if not math.isfinite(a + b + c):
             raise SimulationError(f"the controller returned non-finite torques {raw.tolist()}", t)
         self.raw = raw
+        if self.speed_dependent:
+            self._raw_list = [a, b, c]
+            self._omega = omega = v[3:].tolist()
+            applied, bound = self._clip(self._raw_list, omega)
+            self.within_limits = not bound
+            return raw if not bound else np.array(applied)
         la, lb, lc = self._limit_list
         self.within_limits = -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc
         if self.within_limits:
             return raw
         return np.clip(raw, -self.limit, self.limit)
+
+    def applied(self, omega: list[float]) -> list[float]:
+        """The held command limited to the envelope at joint speeds ω (3 floats, rad/s): the torque (3,)."""
+        return self._clip(self._raw_list, omega)[0]
 
     def hold(self, tau: np.ndarray) -> None:
         """Apply ``tau`` (3,) from now on, to both models."""
@@ -97,7 +126,8 @@ class Actuation:
                 self.clipping = np.zeros(3, dtype=bool)
                 self._clipping_any = False
             return []
-        over = np.abs(self.raw) > self.limit
+        lo, hi = self.actuators.torque_limits(self._omega) if self.speed_dependent else self._bounds
+        over = (self.raw > hi) | (self.raw < lo)
         self._clipping_any = True
         self.clips += over
         starts = over & ~self.clipping
@@ -105,6 +135,8 @@ class Actuation:
         if not starts.any():
             return []
         return [
-            TorqueLimitDetails(ACTUATED_JOINTS[j], float(self.raw[j]), float(self.limit[j]))
+            TorqueLimitDetails(
+                ACTUATED_JOINTS[j], float(self.raw[j]), float(hi[j] if self.raw[j] > hi[j] else -lo[j])
+            )
             for j in np.flatnonzero(starts)
         ]

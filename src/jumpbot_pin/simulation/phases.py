@@ -30,7 +30,7 @@ from ..numerics import DormandPrince
 from .actuation import Actuation
 from .guards import Entry, GuardFamily
 
-__all__ = ["AirPhase", "GroundPhase", "HybridPhase", "held_rhs"]
+__all__ = ["AirPhase", "GroundPhase", "HybridPhase", "held_rhs", "enveloped_rhs"]
 
 
 def held_rhs(model: pin.Model, data: pin.Data, tau: np.ndarray):
@@ -40,6 +40,24 @@ def held_rhs(model: pin.Model, data: pin.Data, tau: np.ndarray):
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
         return concatenate((y[n:], aba(model, data, y[:n], y[n:], tau)))
+
+    return rhs
+
+
+def enveloped_rhs(model: pin.Model, data: pin.Data, actuation: Actuation):
+    """ẏ = (q̇, ABA(q, q̇, τ(q̇))) with the held command limited to the motors' envelope at these q̇.
+
+    The motors drive the last three coordinates (ankle, knee, hip) of either model.
+    """
+    n = model.nq
+    first = n - 3
+    tau = np.zeros(n)
+    aba, concatenate, applied = pin.aba, np.concatenate, actuation.applied
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        v = y[n:]
+        tau[first:] = applied(v[first:].tolist())
+        return concatenate((v, aba(model, data, y[:n], v, tau)))
 
     return rhs
 
@@ -57,7 +75,10 @@ class HybridPhase:
         self.tau = tau  # the held torque as this model's generalized force (updated in place)
         self.actuation = actuation
         self.nq = model.nq
-        self.rhs_held = held_rhs(model, self.data, tau)
+        if actuation.speed_dependent:
+            self.rhs_held = enveloped_rhs(model, self.data, actuation)
+        else:
+            self.rhs_held = held_rhs(model, self.data, tau)
         self.stepper = DormandPrince(self.rhs_held if sampled else self.rhs_live, 2 * model.nq, rtol, atol)
         self.families: tuple[GuardFamily, ...] = ()
         self.active = np.zeros(0, dtype=bool)
