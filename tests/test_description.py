@@ -158,7 +158,7 @@ def test_out_of_plane_inertia_does_not_change_planar_dynamics(robot, tmp_path, r
     # ixx and izz scaled differently (keeping the triangle inequality): a different body, same plane motion.
     path = tmp_path / "other.urdf"
     path.write_text(_with_out_of_plane(URDF_TEXT, 1.7, 0.8), encoding="utf-8")
-    other = jumpbot_pin.load(path)
+    other = jumpbot_pin.load(path, actuators="ideal")
     assert other.air.model.inertias[3].inertia[0, 0] != pytest.approx(
         robot.air.model.inertias[3].inertia[0, 0]
     )
@@ -177,7 +177,7 @@ def test_changing_in_plane_inertia_does_change_h(robot, tmp_path):
     xml = URDF_TEXT.replace('iyy="0.007487"', 'iyy="0.008"')
     path = tmp_path / "other.urdf"
     path.write_text(xml, encoding="utf-8")
-    other = jumpbot_pin.load(path)
+    other = jumpbot_pin.load(path, actuators="ideal")
     q = np.full(6, 0.3)
     assert not np.allclose(robot.air.mass_matrix(q), other.air.mass_matrix(q), rtol=1e-9)
 
@@ -285,7 +285,7 @@ def test_unmodified_copy_loads(tmp_path, robot):
     # Control for the broken cases: the untouched text loads and gives the same model.
     path = tmp_path / "copy.urdf"
     path.write_text(URDF_TEXT, encoding="utf-8")
-    copy = jumpbot_pin.load(path)
+    copy = jumpbot_pin.load(path, actuators="ideal")
     q = np.linspace(-0.5, 0.5, 6)
     np.testing.assert_array_equal(copy.air.mass_matrix(q), robot.air.mass_matrix(q))
 

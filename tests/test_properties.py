@@ -49,7 +49,9 @@ def _check_model(model, q, v, tau):
     eigen = np.linalg.eigvalsh(H)
     assert eigen[0] > 1e-9 * eigen[-1]
     ke = 0.5 * v @ H @ v
-    reference = pin.computeKineticEnergy(model.model, model.data, q, v)
+    # the links' energy (Pinocchio's) plus the rotors' through the gears, ½ Σ armature_i q̇_i²
+    reference = pin.computeKineticEnergy(model.model, model.data, q, v) + 0.5 * model.model.armature @ (v * v)
+    assert model.model.armature.max() > 0  # ROBOT has the RE 40 motors
     assert abs(ke - reference) <= 1e-12 * max(1.0, abs(reference))
     assert abs(model.kinetic_energy(q, v) - reference) <= 1e-12 * max(1.0, abs(reference))
     for poses in model.link_poses(q).values():

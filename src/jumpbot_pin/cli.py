@@ -87,7 +87,7 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 #: The actuator model the command line uses unless told otherwise.
-DEFAULT_ACTUATORS = "ideal"
+DEFAULT_ACTUATORS = "re40"
 
 
 def _add_actuator_arguments(parser: argparse.ArgumentParser) -> None:

@@ -306,7 +306,7 @@ class Jumpbot:
 def load(
     path: str | Path | None = None,
     *,
-    actuators: str = "ideal",
+    actuators: str = "re40",
     motor_file: str | Path | None = None,
     supply_voltage: float | None = None,
     current_limit: float | None = None,

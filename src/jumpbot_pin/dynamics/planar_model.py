@@ -372,10 +372,15 @@ class PlanarModel:
         return out
 
     def kinetic_energy(self, q, v) -> float:
-        """½ q̇ᵀ H q̇, J."""
+        """½ q̇ᵀ H q̇, J, H with the armature (the rotors' energy ½ Σ armature_i q̇_i² included).
+
+        (``pin.computeKineticEnergy`` gives the links' energy only; the rotor term is added here.)
+        """
         q = as_vector(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
-        out = float(pin.computeKineticEnergy(self.model, self.data, q, v))
+        with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
+            rotors = 0.5 * float(self.model.armature @ (v * v))
+        out = float(pin.computeKineticEnergy(self.model, self.data, q, v)) + rotors
         if math.isfinite(out):
             return out
         raise overflow_error("the energy", q=q, v=v)
