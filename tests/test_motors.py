@@ -2,15 +2,20 @@
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
 import jumpbot_pin
-from jumpbot_pin import DescriptionError, InvalidArgumentError
+from jumpbot_pin import DescriptionError, InfeasibleJumpError, InvalidArgumentError, simulate
+from jumpbot_pin.jump import run_jump
 from jumpbot_pin.motors import RE40_FILE, ThermalModel, load_actuator_parameters
+from jumpbot_pin.planning import JumpTarget, plan_push_off
 
 # RE 40, 48 V winding, datasheet figures (shared/reference/maxon-re40.md), typed in here
 KT, R, U, N, ETA, I_MAX = 0.0603, 1.16, 48.0, 8.0, 0.85, 40.0
@@ -137,3 +142,78 @@ def test_bad_figures_and_files_are_refused(tmp_path, robot):
         jumpbot_pin.load(no_gear, actuators="re40")
     assert info.value.element == "ankle"
     assert jumpbot_pin.load(no_gear, actuators="ideal").torque_limit.tolist() == [20.0] * 3
+
+
+# -- the plant, the planner and the jump with the motors ----------------------------------------------------
+REFERENCE = json.loads((Path(__file__).parent / "support" / "ideal_default_jump.json").read_text())
+
+
+def _close(a, b, path=""):
+    if isinstance(b, dict):
+        for key in b:
+            _close(a[key], b[key], f"{path}/{key}")
+    elif isinstance(b, list):
+        assert len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(b, float):
+        assert a == pytest.approx(b, rel=1e-9, abs=1e-12), path
+    else:
+        assert a == b, path
+
+
+def test_ideal_actuators_reproduce_the_paper_idealised_jump(robot):
+    summary = run_jump(robot, JumpTarget(height=0.10)).summary
+    summary["event_times_s"] = [e["time_s"] for e in summary["events"]]
+    summary["event_kinds"] = [e["kind"] for e in summary["events"]]
+    _close(summary, {k: v for k, v in REFERENCE.items() if not k.startswith("_")})
+    assert summary["actuators"] == "ideal" and summary["motors"] is None
+
+
+def _inside_envelope(robot, result) -> float:
+    """Largest excursion of the logged torques beyond the envelope at the logged speeds, N m (≤ 0: inside)."""
+    worst = -math.inf
+    for tau, omega in zip(result.tau, result.v[:, 3:], strict=True):
+        lo, hi = robot.actuators.torque_limits(omega)
+        worst = max(worst, float(np.max(tau - hi)), float(np.max(lo - tau)))
+    return worst
+
+
+def test_the_default_jump_lands_inside_the_envelope(re40_robot):
+    outcome = run_jump(re40_robot, JumpTarget(height=0.10))
+    s = outcome.summary
+    assert s["landed"] and not s["fell"] and s["torque_limit_hits"] == 0
+    assert abs(s["jump_height_m"] - 0.10) < 0.002
+    assert _inside_envelope(re40_robot, outcome.result) <= 1e-9
+    motors = s["motors"]
+    assert 30 < motors["peak_current_A"]["knee"] < 40  # about 11 times the continuous 3.17 A
+    assert 0.8 < motors["peak_utilisation"]["knee"] < 1.0
+
+
+def test_the_largest_feasible_height_under_the_envelope_runs_and_lands(re40_robot):
+    with pytest.raises(InfeasibleJumpError) as info:
+        plan_push_off(re40_robot, JumpTarget(height=0.157))  # feasible at ± 20 N m, not for the RE 40
+    best = info.value.largest_feasible
+    assert 0.09 < best < 0.12 and "knee" in str(info.value)
+    outcome = run_jump(re40_robot, JumpTarget(height=best), t_final=1.5)
+    assert outcome.summary["landed"] and _inside_envelope(re40_robot, outcome.result) <= 1e-9
+
+
+def test_the_plant_limits_the_torque_at_every_stage_like_an_ode_solver(re40_robot):
+    """A drop with a constant command beyond the envelope: the simulator against solve_ivp of the same law."""
+    robot = re40_robot
+    command = np.array([15.0, -30.0, 10.0])
+    q0 = np.array([0.0, 1.0, 0.4, -0.6, 1.0, -0.8])
+    result = simulate(robot, lambda t, phase, q, v: command, q0, np.zeros(6), 0.04, phase="air", stop_on=())
+    model, data = robot.air.model, robot.air.model.createData()
+
+    def rhs(_, y):
+        applied, _ = robot.actuators.clip(command.tolist(), y[9:].tolist())
+        return np.concatenate((y[6:], pin.aba(model, data, y[:6], y[6:], np.r_[0.0, 0.0, 0.0, applied])))
+
+    ode = solve_ivp(rhs, (0.0, 0.04), np.r_[q0, np.zeros(6)], rtol=1e-11, atol=1e-12, method="DOP853")
+    np.testing.assert_allclose(np.r_[result.q[-1], result.v[-1]], ode.y[:, -1], rtol=1e-6, atol=1e-7)
+    lo, hi = robot.actuators.torque_limits(result.v[-1, 3:])
+    assert result.tau[-1, 1] == pytest.approx(lo[1], rel=1e-12)  # the knee rides the envelope
+    assert result.first_event("torque_limit").details["joint"] in ("knee", "ankle")
+    assert abs(result.v[-1, 4]) > 10.0  # fast enough for the voltage line, not only the current limit
