@@ -217,3 +217,21 @@ def test_the_plant_limits_the_torque_at_every_stage_like_an_ode_solver(re40_robo
     assert result.tau[-1, 1] == pytest.approx(lo[1], rel=1e-12)  # the knee rides the envelope
     assert result.first_event("torque_limit").details["joint"] in ("knee", "ankle")
     assert abs(result.v[-1, 4]) > 10.0  # fast enough for the voltage line, not only the current limit
+
+
+def test_time_to_reach_a_temperature_agrees_with_the_stepped_model():
+    model = ThermalModel(load_actuator_parameters(8.0).motor)
+    loss = 1.16 * 11.85**2  # the knee's hold current in the tip-toe stance
+    t = model.time_to_reach(130.0, loss, start=(10.0, 2.0))
+    stepped = model.rise(np.array([0.0, t]), np.array([loss, loss]), start=(10.0, 2.0))
+    assert stepped[-1, 0] == pytest.approx(130.0, rel=1e-9)
+    assert 10.0 < t < 40.0
+    assert model.time_to_reach(130.0, 1.0) == math.inf  # 1 W never gets there: 6.6 K at steady state
+    assert model.time_to_reach(5.0, loss, start=(6.0, 0.0)) == 0.0
+
+
+def test_the_default_jump_reports_hold_current_and_time(re40_robot):
+    motors = run_jump(re40_robot, JumpTarget(height=0.10), t_final=1.2).summary["motors"]
+    assert 10.0 < motors["final_current_A"]["knee"] < 13.0  # the tip-toe stance is expensive
+    assert 10.0 < motors["hold_time_s"] < 40.0
+    assert motors["peak_winding_temperature_C"]["knee"] > motors["peak_winding_temperature_C"]["hip"] > 25.0

@@ -28,6 +28,9 @@ class MotorMetrics:
         peak_utilisation: largest |τ| as a fraction of the envelope at the speed of the moment (1: on it).
         supply_peak_power_W: largest Σ_j U_t i (the three motors together). supply_energy_J: ∫ Σ_j U_t i dt
             (net: braking feeds energy back).
+        final_current_A: |i| at the end of the run (the current the final stance takes to hold).
+        hold_time_s: how long that stance can still be held, from the run's end, before the first winding
+            reaches its maximum temperature (inf: for ever).
     """
 
     peak_current_A: dict[str, float]
@@ -36,6 +39,8 @@ class MotorMetrics:
     peak_utilisation: dict[str, float]
     supply_peak_power_W: float
     supply_energy_J: float
+    final_current_A: dict[str, float]
+    hold_time_s: float
 
 
 def _per_joint(values) -> dict[str, float]:
@@ -52,10 +57,13 @@ def motor_metrics(
     t = result.t
     dt = np.diff(t, append=t[-1])  # each row's values held until the next row
     push = t < (liftoff_time if liftoff_time is not None else np.inf)
-    temperatures = []
+    temperatures, hold = [], np.inf
     for j, parameters in enumerate(robot.actuators.parameters):
-        rise = ThermalModel(parameters.motor).rise(t, signals.copper_loss[:, j])[:, 0]
-        temperatures.append(parameters.ambient_temperature + float(np.max(rise)))
+        thermal = ThermalModel(parameters.motor)
+        rise = thermal.rise(t, signals.copper_loss[:, j])
+        temperatures.append(parameters.ambient_temperature + float(np.max(rise[:, 0])))
+        headroom = parameters.motor.max_winding_temperature - parameters.ambient_temperature
+        hold = min(hold, thermal.time_to_reach(headroom, float(signals.copper_loss[-1, j]), rise[-1]))
     supply = np.sum(signals.power, axis=1)
     return MotorMetrics(
         peak_current_A=_per_joint(np.max(np.abs(signals.current), axis=0)),
@@ -64,4 +72,6 @@ def motor_metrics(
         peak_utilisation=_per_joint(np.max(np.abs(signals.utilisation), axis=0)),
         supply_peak_power_W=float(np.max(supply)),
         supply_energy_J=float(np.sum(supply * dt)),
+        final_current_A=_per_joint(np.abs(signals.current[-1])),
+        hold_time_s=float(hold),
     )

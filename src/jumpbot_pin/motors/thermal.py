@@ -67,6 +67,30 @@ class ThermalModel:
             x = step @ x + (step - np.eye(2)) @ a_inv_b * loss[k]
         return out
 
+    def time_to_reach(self, rise: float, loss: float, start=(0.0, 0.0)) -> float:
+        """Time (s) until the winding rise reaches ``rise`` K at constant ``loss`` W from ``start`` (or inf).
+
+        The winding rise grows monotonically towards its steady value from below; found by bisection.
+        """
+        x0 = np.array(start, dtype=float)
+        if x0[0] >= rise:
+            return 0.0
+        if self.steady_rise(loss) <= rise:
+            return float("inf")
+        a_inv_b = np.linalg.solve(self.A, self.b)
+
+        def winding(t: float) -> float:
+            step = self.transition(t)
+            return float((step @ x0 + (step - np.eye(2)) @ a_inv_b * loss)[0])
+
+        low, high = 0.0, 1.0
+        while winding(high) < rise:
+            low, high = high, 2.0 * high
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if winding(mid) < rise else (low, mid)
+        return high
+
     def steady_rise(self, loss: float) -> float:
         """Winding rise at constant loss P, K: P (R_wh + R_ha)."""
         m = self.motor
