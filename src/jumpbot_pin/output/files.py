@@ -8,10 +8,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.jumpbot import ACTUATED_JOINTS
 from ..jump.metrics import JumpMetrics
+from ..motors import MotorSignals
 from ..simulation.result import SimulationResult
 
-__all__ = ["CSV_HEADER", "write_csv", "write_summary"]
+__all__ = ["CSV_HEADER", "MOTOR_COLUMNS", "write_csv", "write_summary"]
 
 #: Columns of ``trajectory.csv``: time, phase, q1..q6, v1..v6, torques, reaction, COG, its velocity, ZMP.
 CSV_HEADER = (
@@ -33,19 +35,34 @@ CSV_HEADER = (
 )
 
 
-def write_csv(result: SimulationResult, path: Path, *, run_id: str | None = None) -> None:
+#: Motor columns added for geared motors, per joint: current, terminal voltage, power, copper loss.
+MOTOR_COLUMNS = tuple(
+    f"{quantity}_{joint}_{unit}"
+    for quantity, unit in (("current", "A"), ("voltage", "V"), ("power", "W"), ("copper_loss", "W"))
+    for joint in ACTUATED_JOINTS
+)
+
+
+def write_csv(
+    result: SimulationResult, path: Path, *, run_id: str | None = None, motors: MotorSignals | None = None
+) -> None:
     """One row per log row, floats written with ``repr`` (exact round trip).
 
-    With a ``run_id`` the file starts with one comment line ``# run_id: ...`` (read with ``comment="#"``).
+    With a ``run_id`` the file starts with one comment line ``# run_id: ...`` (read with ``comment="#"``
+    or ``skip_header=1``); with ``motors`` (:class:`~jumpbot_pin.motors.MotorSignals` of the rows) the
+    columns of :data:`MOTOR_COLUMNS` follow the others.
     """
     with open(path, "w", newline="", encoding="utf-8") as fh:
         if run_id is not None:
             fh.write(f"# run_id: {run_id}\n")
         writer = csv.writer(fh)
-        writer.writerow(CSV_HEADER)
-        numbers = np.column_stack(
-            [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
-        )
+        columns = [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
+        header = list(CSV_HEADER)
+        if motors is not None:
+            columns += [motors.current, motors.voltage, motors.power, motors.copper_loss]
+            header += MOTOR_COLUMNS
+        writer.writerow(header)
+        numbers = np.column_stack(columns)
         for tk, phase, row in zip(result.t, result.phase, numbers, strict=True):
             writer.writerow([repr(float(tk)), str(phase)] + [repr(float(x)) for x in row])
 
