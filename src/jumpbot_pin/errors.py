@@ -16,6 +16,7 @@ __all__ = [
     "SimulationError",
     "JumpPlanningError",
     "ViewerError",
+    "ResultFileError",
 ]
 
 
@@ -130,3 +131,26 @@ class ViewerError(JumpbotError):
     def __init__(self, problem: str) -> None:
         self.problem = problem
         super().__init__(problem)
+
+
+class ResultFileError(InvalidArgumentError):
+    """A saved simulation result (``SimulationResult.load``) is unreadable, too large or breaks its format.
+
+    An :class:`InvalidArgumentError` of the argument "path" (``value``: the path).
+
+    Attributes:
+        path: the file, as a string.
+        member: the archive member at fault ("t", "q", "_meta", …, or the unknown member's name), or None
+            when the file as a whole is (missing, not a zip archive, too large in total).
+        problem: what is wrong.
+    """
+
+    def __init__(self, path: str, member: str | None, problem: str) -> None:
+        super().__init__("path", problem, str(path))
+        self.path = str(path)
+        self.member = member
+        where = "" if member is None else f", member '{member}'"
+        self.args = (f"result file {self.path}{where}: {problem}",)
+
+    def __reduce__(self):
+        return (type(self), (self.path, self.member, self.problem))

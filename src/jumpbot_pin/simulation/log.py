@@ -12,6 +12,8 @@ on. At the end every row gets, from the model alone (no integration state):
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pinocchio as pin
 
@@ -20,7 +22,10 @@ from .actuation import Actuation
 from .events import Event, EventDetails, EventKind
 from .result import SimulationResult
 
-__all__ = ["Log", "derived_quantities"]
+__all__ = ["CHECK_EVERY_ROWS", "Log", "derived_quantities"]
+
+#: rows of derived quantities between two calls of ``check`` (a wall-clock limit)
+CHECK_EVERY_ROWS = 1024
 
 
 class Log:
@@ -51,8 +56,14 @@ class Log:
         """Whether the last row is at time t in ``phase``."""
         return bool(self.t) and self.t[-1] == t and self.phase[-1] == phase
 
-    def result(self, robot: Jumpbot, settings: dict) -> SimulationResult:
-        """The :class:`SimulationResult` of the rows and events, with the derived quantities."""
+    def result(
+        self, robot: Jumpbot, settings: dict, check: Callable[[], object] | None = None
+    ) -> SimulationResult:
+        """The :class:`SimulationResult` of the rows and events, with the derived quantities.
+
+        ``check`` (optional) is called every :data:`CHECK_EVERY_ROWS` rows of the derived quantities (the
+        wall-clock limit raises from it).
+        """
         n = len(self.t)
         q = np.array(self.q).reshape(n, 6)
         v = np.array(self.v).reshape(n, 6)
@@ -67,12 +78,17 @@ class Log:
             events=self.events,
             torque_clips=self.actuation.clips.copy(),
             settings=settings,
-            **derived_quantities(robot, phase, q, v, tau),
+            **derived_quantities(robot, phase, q, v, tau, check),
         )
 
 
 def derived_quantities(
-    robot: Jumpbot, phase: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    robot: Jumpbot,
+    phase: np.ndarray,
+    q: np.ndarray,
+    v: np.ndarray,
+    tau: np.ndarray,
+    check: Callable[[], object] | None = None,
 ) -> dict[str, np.ndarray]:
     """GRF (N, 2), COG (N, 2), its velocity (N, 2), ZMP x (N,) and energy (N,) of logged rows.
 
@@ -82,6 +98,7 @@ def derived_quantities(
         q: (N, 6) air coordinates.
         v: (N, 6) their rates.
         tau: (N, 3) torques, N m.
+        check: called every :data:`CHECK_EVERY_ROWS` rows when given (it may raise to stop the work).
     """
     n = len(phase)
     grf = np.zeros((n, 2))
@@ -95,6 +112,8 @@ def derived_quantities(
     tau_ground = np.zeros(4)
     a6 = np.zeros(6)
     for i in range(n):
+        if check is not None and i % CHECK_EVERY_ROWS == 0:
+            check()
         qi, vi = q[i], v[i]
         if phase[i] == "ground":
             tau_ground[1:] = tau[i]

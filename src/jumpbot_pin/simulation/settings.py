@@ -1,13 +1,15 @@
-"""The settings of one simulation run, checked once (:class:`SimulationSettings`), and its start state.
+"""The settings of one simulation run, checked once (:class:`SimulationSettings`), its start state and budget.
 
 :func:`~jumpbot_pin.simulation.simulate` builds them from its keyword arguments; the loop reads nothing
 else. ``to_json(q0, v0)`` is the plain dict kept as ``SimulationResult.settings`` (and saved with it).
-:func:`check_start` refuses initial states the hybrid model cannot start from.
+:func:`check_start` refuses initial states the hybrid model cannot start from. :class:`WorkBudget` stops a
+run that takes more integration steps or more wall-clock time than it may.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -18,13 +20,31 @@ from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot, Phase
 from ..errors import InvalidArgumentError, SimulationError
 from .events import EVENT_KINDS, EventKind
 
-__all__ = ["SLIP_MIN_LOAD_FRACTION", "STOPPABLE", "SimulationSettings", "check_start"]
+__all__ = [
+    "MAX_LOG_ROWS",
+    "MAX_RATE",
+    "SLIP_MIN_LOAD_FRACTION",
+    "STOPPABLE",
+    "WALL_CHECK_STEPS",
+    "SimulationSettings",
+    "WorkBudget",
+    "check_start",
+]
 
 #: Event kinds a run may stop on (every kind but "end").
 STOPPABLE = EVENT_KINDS - {EventKind.END.value}
 
 #: Default slip threshold as a fraction of the robot's weight.
 SLIP_MIN_LOAD_FRACTION = 0.02
+
+#: Largest control rate and log rate, Hz (a 10 µs sample period).
+MAX_RATE = 100_000.0
+#: Largest number of log rows a run may plan for, t_final × (control or log) rate. A row costs about 216 bytes
+#: in the result (and in its file), so a run at the cap saves to about 410 MiB, within the loader's
+#: ``MAX_RESULT_BYTES``.
+MAX_LOG_ROWS = 2_000_000
+#: With ``max_wall_time``, the wall clock is read every this many accepted steps (and log rows at the end).
+WALL_CHECK_STEPS = 8
 
 
 def _event_kinds(stop_on: Iterable[str]) -> frozenset[EventKind]:
@@ -51,12 +71,14 @@ class SimulationSettings:
         phase: the phase the run starts in, :class:`~jumpbot_pin.dynamics.Phase` ("ground" or "air").
         control_rate: controller sampling rate, Hz (zero-order hold), or None: the controller is evaluated
             at every integrator stage.
-        log_rate: rows per second when ``control_rate`` is None, Hz.
+        log_rate: rows per second when ``control_rate`` is None, Hz. Both rates are at most
+            :data:`MAX_RATE`, and t_final × the rate in use at most :data:`MAX_LOG_ROWS`.
         friction_coefficient: μ ≥ 0 of the slip check |Fx| > μ Fz.
         slip_min_load: the slip check applies while Fz ≥ this load, N; None: 2 % of the robot's weight,
             filled in by :meth:`for_robot`.
         stop_on: event kinds that end the run once logged (a frozenset of :class:`EventKind`).
         rtol, atol: error tolerances of the integrator (relative; absolute on m, rad, m/s, rad/s).
+        max_wall_time: the longest the run may take, s of wall-clock time (> 0), or None: no limit.
 
     Raises:
         InvalidArgumentError: a value out of range or of the wrong type (named, with the value).
@@ -71,6 +93,7 @@ class SimulationSettings:
     stop_on: frozenset[EventKind] = frozenset({EventKind.FALL})
     rtol: float = 1e-9
     atol: float = 1e-11
+    max_wall_time: float | None = None
 
     def __post_init__(self) -> None:
         def put(name, value):
@@ -92,6 +115,25 @@ class SimulationSettings:
         put("rtol", as_positive(self.rtol, "rtol"))
         put("atol", as_positive(self.atol, "atol"))
         put("stop_on", _event_kinds(self.stop_on))
+        if self.max_wall_time is not None:
+            put("max_wall_time", as_positive(self.max_wall_time, "max_wall_time"))
+        self._check_work()
+
+    def _check_work(self) -> None:
+        """Refuse rates above MAX_RATE and runs planning more than MAX_LOG_ROWS rows, before any work."""
+        for name in ("control_rate", "log_rate"):
+            rate = getattr(self, name)
+            if rate is not None and rate > MAX_RATE:
+                raise InvalidArgumentError(name, f"{rate:g} Hz is above the cap of {MAX_RATE:g} Hz", rate)
+        rows = self.t_final * self.row_rate
+        if rows > MAX_LOG_ROWS:
+            rate_name = "control_rate" if self.sampled else "log_rate"
+            raise InvalidArgumentError(
+                "t_final",
+                f"t_final × {rate_name} = {self.t_final:g} s × {self.row_rate:g} Hz = {rows:.3g} log rows, "
+                f"above the cap of {MAX_LOG_ROWS:.3g} (MAX_LOG_ROWS); shorten the run or lower the rate",
+                self.t_final,
+            )
 
     @property
     def sampled(self) -> bool:
@@ -110,7 +152,10 @@ class SimulationSettings:
         return dataclasses.replace(self, slip_min_load=SLIP_MIN_LOAD_FRACTION * robot.mass * robot.gravity)
 
     def to_json(self, q0: np.ndarray, v0: np.ndarray) -> dict:
-        """The plain dict kept as ``SimulationResult.settings``, with the initial state q0, v0 (6,)."""
+        """The plain dict kept as ``SimulationResult.settings``, with the initial state q0, v0 (6,).
+
+        ``max_wall_time`` is left out: a run that ends gives the same result whatever the limit was.
+        """
         return {
             "t_final": self.t_final,
             "phase": self.phase.value,
@@ -124,6 +169,45 @@ class SimulationSettings:
             "q0": q0.tolist(),
             "v0": v0.tolist(),
         }
+
+
+class WorkBudget:
+    """The work one run may do: ``max_steps`` accepted steps and, with ``max_wall_time``, that much time.
+
+    The loop counts its steps and calls :meth:`check` once the count passes :attr:`checkpoint`, so a run
+    without a wall-clock limit pays one integer comparison per step, as for the step budget alone; with a
+    limit the clock is read every :data:`WALL_CHECK_STEPS` steps.
+    """
+
+    def __init__(self, settings: SimulationSettings, max_steps: int) -> None:
+        self.max_steps = max_steps
+        self.limit, self.t_final = settings.max_wall_time, settings.t_final
+        self.checkpoint = max_steps if self.limit is None else 0
+        self.started = time.perf_counter()
+
+    def start(self) -> None:
+        """Start the wall clock (at the start of the loop)."""
+        self.started = time.perf_counter()
+
+    def check(self, steps: int, t: float, hs: float) -> int:
+        """Raise SimulationError (at time t, step hs) if the budget is used up; else the next checkpoint."""
+        if steps > self.max_steps:
+            raise SimulationError(
+                f"more than {self.max_steps} integration steps; the run makes no progress (step {hs:.2e} s)",
+                t,
+            )
+        self.check_wall_time(t)
+        return self.max_steps if self.limit is None else min(self.max_steps, steps + WALL_CHECK_STEPS)
+
+    def check_wall_time(self, t: float) -> None:
+        """Raise SimulationError (at the simulated time t) if the run has taken longer than allowed."""
+        elapsed = time.perf_counter() - self.started
+        if self.limit is not None and elapsed > self.limit:
+            raise SimulationError(
+                f"stopped after {elapsed:.3f} s of wall-clock time, above max_wall_time = {self.limit:g} s "
+                f"(simulated {t:.6g} s of t_final = {self.t_final:g} s)",
+                t,
+            )
 
 
 def check_start(robot: Jumpbot, phase: str, q0: np.ndarray, v0: np.ndarray) -> None:

@@ -47,7 +47,7 @@ from .log import Log
 from .phases import AirPhase, GroundPhase, HybridPhase
 from .resets import LiftOff, PlasticImpact
 from .result import SimulationResult
-from .settings import SimulationSettings, check_start
+from .settings import SimulationSettings, WorkBudget, check_start
 
 __all__ = ["Controller", "HybridSimulator", "SimulationSettings", "robot_phases", "simulate"]
 
@@ -108,6 +108,8 @@ class HybridSimulator:
         self.k1: np.ndarray | None = None
         self.steps = 0
         self.max_steps = int(MAX_STEPS_PER_SAMPLE * (settings.t_final * self.rate + 10))
+        self.budget = WorkBudget(settings, self.max_steps)
+        self.checkpoint = self.budget.checkpoint  # the budget is checked once self.steps passes it
         self.same_time_events, self.last_event_time = 0, -1.0
 
     # -- the loop ---------------------------------------------------------------------------------
@@ -115,6 +117,7 @@ class HybridSimulator:
         """Simulate from the air-coordinate state (q0 (6,), v0 (6,)) to t_final or a stopping event."""
         t_final = self.settings.t_final
         t, n_samples, next_sample, next_progress = 0.0, 0, 0.0, 0.0
+        self.budget.start()
         h = min(1e-4, 1.0 / self.rate)
         phase = self.phases[self.settings.phase]
         y = phase.state_of(q0, v0)
@@ -147,7 +150,8 @@ class HybridSimulator:
         self.log.event(t, EventKind.END, EndDetails(reason))
         if self.progress is not None:
             self.progress(t, t_final)
-        return self.log.result(self.robot, self.settings.to_json(q0, v0))
+        check = None if self.settings.max_wall_time is None else lambda: self.budget.check_wall_time(t)
+        return self.log.result(self.robot, self.settings.to_json(q0, v0), check=check)
 
     def sample(self, t: float, y: np.ndarray, n: int) -> np.ndarray:
         """A control sample (or log time): new held torque, a row, clip counts, torque-dependent guards."""
@@ -191,11 +195,8 @@ class HybridSimulator:
             if h < H_MIN:
                 raise SimulationError(f"step size fell below {H_MIN:g} s; the dynamics are too stiff", t)
         self.steps += 1
-        if self.steps > self.max_steps:
-            raise SimulationError(
-                f"more than {self.max_steps} integration steps; the run makes no progress (step {hs:.2e} s)",
-                t,
-            )
+        if self.steps > self.checkpoint:
+            self.checkpoint = self.budget.check(self.steps, t, hs)
         h_next = stepper.new_step_size(hs, err, after_reject=False)
         h = max(h, h_next) if t1 == t_stop else h_next
         k7 = stepper.k[6].copy()
@@ -336,6 +337,7 @@ def simulate(
     rtol: float = 1e-9,
     atol: float = 1e-11,
     progress: Callable[[float, float], object] | None = None,
+    max_wall_time: float | None = None,
 ) -> SimulationResult:
     """Simulate the jumping robot through ground and air phases (paper, Section 3.1.2).
 
@@ -360,6 +362,8 @@ def simulate(
         rtol: relative error tolerance of the integrator.
         atol: absolute error tolerance of the integrator (on m, rad, m/s, rad/s).
         progress: optional ``progress(t, t_final)``, called about every 1 % of the run and at the end.
+        max_wall_time: the longest the call may take, s of wall-clock time, or None (no limit); checked
+            every few integration steps (a controller call that never returns is not interrupted).
 
     Returns:
         :class:`~jumpbot_pin.simulation.result.SimulationResult`; its ``settings`` are
@@ -367,10 +371,12 @@ def simulate(
 
     Raises:
         InvalidArgumentError: wrong shapes, non-finite numbers, t_final ≤ 0, unknown phase or event kind,
-            bad rates, tolerances or friction coefficient.
+            bad rates, tolerances or friction coefficient; a rate above ``MAX_RATE`` (100 kHz) or more than
+            ``MAX_LOG_ROWS`` (2e6) rows planned, t_final × rate (see :mod:`.settings`).
         SimulationError: an impossible start (foot tip or another point below the floor, a ground start
             off the floor or with a moving tip, joints outside their limits), a controller output that is
-            not 3 finite numbers (with the time), or an integration failure.
+            not 3 finite numbers (with the time), an integration failure, or ``max_wall_time`` exceeded
+            (with the simulated time reached).
     """
     if not isinstance(robot, Jumpbot):
         raise InvalidArgumentError("robot", "expected a Jumpbot (jumpbot_pin.load())", robot)
@@ -380,9 +386,8 @@ def simulate(
         )
     q0 = as_vector(q0, 6, "q0").copy()
     v0 = as_vector(v0, 6, "v0").copy()
-    settings = SimulationSettings(  # (the fields in their order)
-        t_final, phase, control_rate, log_rate, friction_coefficient, slip_min_load, stop_on, rtol, atol
-    ).for_robot(robot)
+    options = (control_rate, log_rate, friction_coefficient, slip_min_load, stop_on, rtol, atol)
+    settings = SimulationSettings(t_final, phase, *options, max_wall_time).for_robot(robot)  # (field order)
     if progress is not None and not callable(progress):
         raise InvalidArgumentError("progress", "expected a callable progress(t, t_final) or None", progress)
     check_start(robot, settings.phase, q0, v0)
