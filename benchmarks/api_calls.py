@@ -153,7 +153,7 @@ def _agree(label: str, a, b) -> None:
 
 def run(quick: bool = False) -> dict[str, dict[str, tuple[float, float]]]:
     """Time every case; returns {model: {label: (wrapper s, bare s)}}."""
-    robot = jumpbot_pin.load()
+    robot = jumpbot_pin.load(actuators="ideal")  # the paper's robot, comparable with earlier figures
     repeats, number = (5, 200) if quick else (15, 2000)
     results: dict[str, dict[str, tuple[float, float]]] = {}
     for name in ("air", "ground"):

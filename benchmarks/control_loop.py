@@ -351,7 +351,7 @@ def _load() -> str:
 
 def main(quick: bool = False, out_dir: Path | None = None) -> None:
     """Print the controller-step, real-time-factor and growth tables; write JSON to ``out_dir`` if given."""
-    robot = jumpbot_pin.load()
+    robot = jumpbot_pin.load(actuators="ideal")  # the paper's robot, comparable with earlier figures
     repeats, states, speed_repeats, growth_repeats = (3, 40, 1, 1) if quick else (40, 150, 5, 3)
     print(environment_line())
     print(f"load average at start: {_load()}{' (quick run)' if quick else ''}")

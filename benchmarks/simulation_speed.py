@@ -57,7 +57,8 @@ def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 60.0,
 
 
 def main(quick: bool = False) -> None:
-    robot = jumpbot_pin.load()
+    robot = jumpbot_pin.load(actuators="ideal")  # the paper's robot, comparable with earlier figures
+    re40 = jumpbot_pin.load(actuators="re40")  # motors limited to their torque-speed envelope at every stage
     repeats = 1 if quick else 3
     crouch = np.array([-0.9, 1.6, -0.9])
     stretch = np.array([0.2, 0.05, -0.1])
@@ -82,6 +83,20 @@ def main(quick: bool = False) -> None:
         "(b) ground/air PD run, 1 kHz": (
             t_run,
             _best_time(lambda: simulate(robot, controller, q_stand, np.zeros(6), t_run, stop_on=()), repeats),
+        ),
+        "(c) the same with the RE 40 envelope": (
+            t_run,
+            _best_time(
+                lambda: simulate(
+                    re40,
+                    push_off_controller(re40, crouch, stretch, t_push=0.3),
+                    q_stand,
+                    np.zeros(6),
+                    t_run,
+                    stop_on=(),
+                ),
+                repeats,
+            ),
         ),
         "bare aba + RK4, 1 ms": (
             t_run,
