@@ -120,3 +120,19 @@ def test_an_output_folder_that_is_a_file_is_refused(tmp_path):
     with pytest.raises(OutputFolderError) as info:
         OutputFolder(tmp_path / "out").__enter__()
     assert "is a file" in str(info.value)
+
+
+def test_the_npz_carries_the_same_run_id(done):
+    from jumpbot_pin.simulation import SimulationResult
+
+    summary = json.loads((done / "summary.json").read_text())
+    assert SimulationResult.load(done / "trajectory.npz").run_id == summary["run_id"]
+
+
+def test_work_is_bounded_on_the_command_line(tmp_path, capsys):
+    assert main(QUICK + ["--out", str(tmp_path / "a"), "--t-final", "1e9"]) == 2
+    assert "--t-final" in capsys.readouterr().err
+    assert main(QUICK + ["--out", str(tmp_path / "b"), "--t-final", "5", "--max-wall-time", "0.05"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "max_wall_time" in err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists() and _leftovers(tmp_path) == []

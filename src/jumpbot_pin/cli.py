@@ -86,6 +86,9 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: The longest a simulation may run on the command line unless told otherwise, s of wall-clock time.
+DEFAULT_MAX_WALL_TIME = 600.0
+
 #: The actuator model the command line uses unless told otherwise.
 DEFAULT_ACTUATORS = "re40"
 
@@ -136,6 +139,13 @@ def get_argument_parser() -> argparse.ArgumentParser:
     _add_target_arguments(jump)
     _add_actuator_arguments(jump)
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
+    jump.add_argument(
+        "--max-wall-time",
+        type=_positive,
+        default=DEFAULT_MAX_WALL_TIME,
+        help="give up when the simulation takes longer than this, s of wall time "
+        f"(default {DEFAULT_MAX_WALL_TIME:g})",
+    )
     jump.add_argument(
         "--control-rate",
         type=_rate,
@@ -284,6 +294,7 @@ def _jump(args) -> int:
                 control_rate=args.control_rate,
                 friction_coefficient=args.friction,
                 progress=update,
+                max_wall_time=args.max_wall_time,
             )
         finally:
             if bar is not None:
@@ -304,7 +315,7 @@ def _write_outputs(args, robot, outcome, folder, start: float) -> list[str]:
     from .output.files import write_csv, write_summary
 
     result, run_id = outcome.result, folder.run_id
-    result.save(folder.path / "trajectory.npz")
+    result.save(folder.path / "trajectory.npz", run_id=run_id)
     motors = robot.actuators.signals(result.tau, result.v[:, 3:])
     write_csv(result, folder.path / "trajectory.csv", run_id=run_id, motors=motors)
     written = ["summary.json", "trajectory.npz", "trajectory.csv"]

@@ -50,12 +50,17 @@ def run_jump(
     landing: LandingSettings | None = None,
     friction_coefficient: float = 0.8,
     progress=None,
+    max_wall_time: float | None = None,
 ) -> JumpOutcome:
     """Plan and simulate a vertical jump from the crouch at rest, and summarise it.
+
+    ``max_wall_time`` (s, or None) bounds the simulation's wall-clock time (see
+    :func:`~jumpbot_pin.simulation.simulate`).
 
     Raises:
         InfeasibleJumpError: the push-off needs more torque than the motors give (checked before simulating).
         JumpPlanningError: the push-off breaks another constraint.
+        SimulationError: the simulation failed or took longer than ``max_wall_time``.
     """
     target = target or JumpTarget()
     plan = plan_push_off(robot, target)
@@ -72,6 +77,7 @@ def run_jump(
         control_rate=control_rate,
         friction_coefficient=friction_coefficient,
         progress=progress,
+        max_wall_time=max_wall_time,
     )
     wall = time.perf_counter() - start
     metrics = summarize(robot, plan, result, wall_time=wall, friction_coefficient=friction_coefficient)
