@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pinocchio as pin
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import jumpbot_pin
@@ -354,6 +356,16 @@ def test_impossible_starts_raise_simulation_error(robot, q0, v0, phase, message)
         ({"control_rate": "fast"}, "control_rate"),
         ({"stop_on": {"explosion"}}, "stop_on"),
         ({"friction_coefficient": -0.1}, "friction_coefficient"),
+        ({"control_rate": 1e12}, "control_rate"),
+        ({"control_rate": 1e5 * 1.0001}, "control_rate"),
+        ({"t_final": 1e9}, "t_final"),
+        ({"control_rate": None, "log_rate": 1e6}, "log_rate"),
+        ({"control_rate": None, "t_final": 100.0, "log_rate": 1e5}, "t_final"),
+        ({"max_wall_time": 0.0}, "max_wall_time"),
+        ({"max_wall_time": -1.0}, "max_wall_time"),
+        ({"max_wall_time": float("nan")}, "max_wall_time"),
+        ({"max_wall_time": float("inf")}, "max_wall_time"),
+        ({"max_wall_time": "soon"}, "max_wall_time"),
     ],
 )
 def test_bad_arguments_raise_invalid_argument(robot, kwargs, argument):
@@ -569,3 +581,164 @@ def test_a_guard_added_to_a_phase_is_located_without_changing_the_loop(robot):
     earlier = result.t < event.time
     assert np.all(result.q[earlier, 4] < knee_mark)
     assert result.phase[-1] == "air" and result.first_event("liftoff").time < event.time
+
+
+# -- bounded work: caps on the log, the rates and the wall-clock time ---------------------------
+def test_runs_above_the_caps_are_refused_up_front_with_the_estimate(robot):
+    import time
+
+    from jumpbot_pin.simulation.settings import MAX_LOG_ROWS, MAX_RATE
+
+    assert (MAX_LOG_ROWS, MAX_RATE) == (2_000_000, 100_000.0)
+    args = ([0, 0.5, 0, 0, 0, 0], np.zeros(6))
+    start = time.perf_counter()
+    for kwargs, argument, words in [
+        ({"t_final": 1e9}, "t_final", ("t_final × control_rate", "1e+12 log rows", "cap of 2e+06")),
+        ({"t_final": 1e9, "control_rate": None}, "t_final", ("t_final × log_rate", "1e+12 log rows")),
+        ({"t_final": 1.0, "control_rate": 1e12}, "control_rate", ("1e+12 Hz", "cap of 100000 Hz")),
+        ({"t_final": 1.0, "control_rate": None, "log_rate": 1e12}, "log_rate", ("1e+12 Hz",)),
+    ]:
+        with pytest.raises(InvalidArgumentError) as info:
+            simulate(robot, zero, *args, phase="air", **kwargs)
+        assert info.value.argument == argument
+        for word in words:
+            assert word in str(info.value), str(info.value)
+    assert time.perf_counter() - start < 0.5  # refused before any work
+
+
+def test_the_caps_hold_at_their_bounds_and_are_read_when_the_settings_are_built(robot, monkeypatch):
+    from jumpbot_pin.simulation import SimulationSettings
+    from jumpbot_pin.simulation import settings as settings_module
+
+    assert SimulationSettings(2000.0).row_rate * 2000.0 == settings_module.MAX_LOG_ROWS  # at the cap: fine
+    SimulationSettings(1.0, control_rate=settings_module.MAX_RATE)
+    SimulationSettings(1.0, control_rate=None, log_rate=settings_module.MAX_RATE)
+    with pytest.raises(InvalidArgumentError, match="above the cap") as info:
+        SimulationSettings(2000.001)
+    assert info.value.argument == "t_final"
+    monkeypatch.setattr(settings_module, "MAX_LOG_ROWS", 50)
+    with pytest.raises(InvalidArgumentError) as info:
+        simulate(robot, zero, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 0.1, "air")  # 100 rows planned
+    assert info.value.argument == "t_final" and "cap of 50" in str(info.value)
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(
+    t_final=st.floats(1e-3, 1e10),
+    control_rate=st.none() | st.floats(1e-2, 1e13),
+    log_rate=st.floats(1e-2, 1e13),
+)
+def test_settings_are_built_exactly_when_the_work_is_within_the_caps(t_final, control_rate, log_rate):
+    from jumpbot_pin.simulation import SimulationSettings
+    from jumpbot_pin.simulation.settings import MAX_LOG_ROWS, MAX_RATE
+
+    row_rate = log_rate if control_rate is None else control_rate
+    rates_ok = log_rate <= MAX_RATE and (control_rate is None or control_rate <= MAX_RATE)
+    try:
+        built = SimulationSettings(t_final, control_rate=control_rate, log_rate=log_rate)
+    except InvalidArgumentError as error:
+        assert not rates_ok or t_final * row_rate > MAX_LOG_ROWS
+        if rates_ok:
+            assert error.argument == "t_final" and f"{t_final * row_rate:.3g}" in str(error)
+        else:
+            assert error.argument in ("control_rate", "log_rate") and error.value > MAX_RATE
+    else:
+        assert rates_ok and built.t_final * built.row_rate <= MAX_LOG_ROWS
+
+
+def test_max_wall_time_stops_a_long_run_soon_with_the_simulated_time(robot):
+    import time
+
+    q0 = np.array([0.0, 0.3, 0.3, -0.3, 0.2, -0.2])
+    start = time.perf_counter()
+    with pytest.raises(SimulationError) as info:  # 1000 s of simulated time: minutes without the limit
+        simulate(robot, zero, q0, np.zeros(6), 1000.0, "air", stop_on=(), max_wall_time=0.05)
+    elapsed = time.perf_counter() - start
+    assert elapsed < 1.0, elapsed
+    assert "max_wall_time = 0.05 s" in str(info.value)
+    assert 0.0 < info.value.time < 1000.0 and f"t = {info.value.time:.6f} s" in str(info.value)
+
+
+def test_max_wall_time_is_checked_often_even_when_each_step_is_slow(robot):
+    import time
+
+    def slow(t, phase, q, v):
+        time.sleep(0.002)
+        return np.zeros(3)
+
+    start = time.perf_counter()
+    with pytest.raises(SimulationError, match="max_wall_time"):
+        simulate(robot, slow, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 10.0, "air", max_wall_time=0.05)
+    assert time.perf_counter() - start < 0.3
+
+
+class FakeClock:
+    """A perf_counter that moves only when told (or by ``tick`` at every reading)."""
+
+    def __init__(self, tick=0.0):
+        self.now, self.tick, self.reads = 0.0, tick, 0
+
+    def perf_counter(self):
+        self.reads += 1
+        self.now += self.tick
+        return self.now
+
+
+def test_the_wall_clock_is_read_in_the_loop_every_few_steps(robot, monkeypatch):
+    from jumpbot_pin.simulation import settings as settings_module
+
+    clock = FakeClock(tick=1.0)  # one "second" per reading
+    monkeypatch.setattr(settings_module, "time", clock)
+    with pytest.raises(SimulationError) as info:
+        simulate(robot, zero, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 1.0, "air", max_wall_time=5.5)
+    # the start and 6 checks, WALL_CHECK_STEPS steps apart (about one step per 1 ms sample here)
+    assert clock.reads == 7
+    assert info.value.time < 10 * settings_module.WALL_CHECK_STEPS * 1e-3
+    clock = FakeClock(tick=1.0)
+    monkeypatch.setattr(settings_module, "time", clock)
+    simulate(robot, zero, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 0.2, "air")  # no limit: no reading in the loop
+    assert clock.reads <= 1
+
+
+def test_max_wall_time_covers_the_derived_quantities_at_the_end(robot, monkeypatch):
+    from jumpbot_pin.simulation import settings as settings_module
+
+    clock = FakeClock()
+    monkeypatch.setattr(settings_module, "time", clock)
+
+    def progress(t, t_final):  # the loop is over when it is called with t_final: time then jumps
+        if t >= t_final:
+            clock.now = 100.0
+
+    with pytest.raises(SimulationError, match="max_wall_time") as info:
+        simulate(
+            robot, zero, [0, 0.5, 0, 0, 0, 0], np.zeros(6), 0.05, "air", progress=progress, max_wall_time=10
+        )
+    assert info.value.time == pytest.approx(0.05)
+
+
+def test_derived_quantities_call_the_check_every_chunk_of_rows(robot, flight):
+    from jumpbot_pin.simulation.log import CHECK_EVERY_ROWS, derived_quantities
+
+    calls = []
+    rows = [flight.phase, flight.q, flight.v, flight.tau]
+    n = 2 * CHECK_EVERY_ROWS + 5
+    rows = [np.resize(a, (n, *a.shape[1:])) for a in rows]
+    derived_quantities(robot, *rows, check=lambda: calls.append(1))
+    assert len(calls) == 3
+
+    def stop():
+        raise SimulationError("stop")
+
+    with pytest.raises(SimulationError, match="stop"):
+        derived_quantities(robot, *rows, check=stop)
+
+
+def test_a_generous_max_wall_time_changes_nothing_in_the_result(robot):
+    q0 = balanced(robot, (-0.7, 1.2, -0.6))
+    controller = joint_pd(robot, q0[3:] + 0.2, kp=40.0, kd=1.0)
+    a = simulate(robot, controller, q0, np.zeros(6), 0.1, stop_on=())
+    b = simulate(robot, controller, q0, np.zeros(6), 0.1, stop_on=(), max_wall_time=600.0)
+    for name in SimulationResult._ARRAYS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert a.events == b.events and a.settings == b.settings and "max_wall_time" not in b.settings

@@ -5,9 +5,13 @@
 
 The file is a zip archive of ``.npy`` members, one per array, and ``_meta``: a JSON string with "format",
 "events" ([time, kind, details] each), "settings" and, when given, "run_id". :meth:`SimulationResult.load`
-trusts none of it: the zip directory's sizes are checked against :data:`MAX_RESULT_BYTES`,
-:data:`MAX_META_BYTES` and :data:`MAX_COMPRESSION_RATIO` before anything is inflated, then every member's
-``.npy`` header (dtype, shape consistent with ``len(t)``), the values and the metadata; any failure is a
+trusts none of it. Checked, in order: a plain zip of exactly these ``.npy`` members (stored or deflated),
+their sizes as the zip directory declares them against :data:`MAX_RESULT_BYTES`, :data:`MAX_META_BYTES`
+and :data:`MAX_COMPRESSION_RATIO` (before anything is inflated); each ``.npy`` header's dtype (floats
+float64, ``phase`` unicode, ``torque_clips`` integer; no objects) and shape ((N,), (N, 6), (N, 3), (N, 2),
+N = len(t); ``torque_clips`` (3,)); t finite and non-decreasing, known phases; the metadata's format, its
+events (in time order, finite times, known kinds, details of the right fields and types), settings (an
+object), run_id (a string), nested at most :data:`MAX_JSON_DEPTH` deep. Any failure is a
 :class:`~jumpbot_pin.errors.ResultFileError` naming the member.
 """
 
@@ -33,15 +37,8 @@ from ..dynamics.jumpbot import Phase
 from ..errors import InvalidArgumentError, ResultFileError
 from .events import EVENT_KINDS, Event, EventKind, details_from_json
 
-__all__ = [
-    "EVENT_KINDS",
-    "MAX_COMPRESSION_RATIO",
-    "MAX_JSON_DEPTH",
-    "MAX_META_BYTES",
-    "MAX_RESULT_BYTES",
-    "Event",
-    "SimulationResult",
-]
+__all__ = ["EVENT_KINDS", "Event", "SimulationResult"]
+__all__ += ["MAX_COMPRESSION_RATIO", "MAX_JSON_DEPTH", "MAX_META_BYTES", "MAX_RESULT_BYTES"]
 
 _FORMAT = "jumpbot-simulation-1"
 
@@ -63,6 +60,7 @@ _WHOLE = ("t", "torque_clips", "_meta")  # t: any (N,)
 _KINDS = {"phase": "U", "torque_clips": "iu", "_meta": "U"}  # the dtype kinds; the others: float64
 _META_KEYS = frozenset({"format", "events", "settings", "run_id"})
 _MAX_ENTRIES, _MAX_DIRECTORY_BYTES = 64, 2**20  # read from the end record before the directory is
+_READ_ERRORS = (zipfile.BadZipFile, zlib.error, struct.error)
 _PHASES = [phase.value for phase in Phase]
 _END_REASONS = {"t_final"} | (EVENT_KINDS - {EventKind.END.value})
 
@@ -211,11 +209,10 @@ class SimulationResult:
 
     @classmethod
     def load(cls, path: str | Path) -> SimulationResult:
-        """Read a result written by :meth:`save` (or by the previous release), all of it checked first.
+        """Read a result written by :meth:`save` (or the previous release), checked as the module says.
 
-        The checks, in order, are in the module's docstring; nothing is inflated before the zip directory's
-        sizes are. Raises :class:`~jumpbot_pin.errors.ResultFileError` (an InvalidArgumentError of "path")
-        naming the member at fault.
+        Raises :class:`~jumpbot_pin.errors.ResultFileError` (an InvalidArgumentError of "path") naming the
+        member at fault; nothing is inflated before the zip directory's sizes are checked.
         """
         arrays = _read_members(Path(path))
         meta = _read_meta(path, arrays.pop("_meta"))
@@ -231,9 +228,9 @@ class SimulationResult:
 
 
 # -- reading files --------------------------------------------------------------------------------------
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
+def _short(value: Any, limit: int = 60) -> str:
+    text = value if isinstance(value, BaseException) else repr(value)
+    return str(text) if len(str(text)) <= limit else str(text)[: limit - 3] + "..."
 
 
 def _read_members(path: Path) -> dict[str, np.ndarray]:
@@ -252,9 +249,9 @@ def _read_members(path: Path) -> dict[str, np.ndarray]:
                     arrays[member] = _read_member(path, archive.open(infos[member]), infos[member], shape)
     except ResultFileError:
         raise
-    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error, struct.error) as exc:
+    except (OSError, EOFError, ValueError, NotImplementedError, RecursionError, *_READ_ERRORS) as exc:
         problem = "not a zip archive" if isinstance(exc, zipfile.BadZipFile) and not member else "unreadable"
-        raise ResultFileError(path, member, f"{problem} ({type(exc).__name__}: {_short(str(exc))})") from None
+        raise ResultFileError(path, member, f"{problem} ({type(exc).__name__}: {_short(exc, 200)})") from None
     return arrays
 
 
@@ -279,7 +276,7 @@ def _check_directory(path: Path, archive: zipfile.ZipFile) -> dict[str, zipfile.
         if name not in _MEMBERS or not info.filename.endswith(".npy"):
             raise ResultFileError(path, info.filename, f"unknown member; expected {list(_MEMBERS)} (.npy)")
         problem = "appears twice" if name in infos else None
-        if info.flag_bits & 0x1 or info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
+        if info.flag_bits & 0x61 or info.compress_type not in (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED):
             problem = "encrypted, or compressed by other means than deflate"
         elif size > MAX_COMPRESSION_RATIO * max(packed, 1) or (info.compress_type == 0 and size != packed):
             problem = f"declares {size} bytes from {packed} compressed: not its data (a zip bomb?)"
@@ -304,12 +301,17 @@ def _read_member(path: Path, fp, info: zipfile.ZipInfo, shape: tuple | None) -> 
         if version not in ((1, 0), (2, 0)):
             raise ResultFileError(path, name, f".npy format version {version} is not read")
         read_header = getattr(np.lib.format, f"read_array_header_{version[0]}_0")
-        found, fortran, dtype = read_header(fp, max_header_size=10000)
+        try:  # (numpy's parser of the header's Python literal raises many kinds of error)
+            found, fortran, dtype = read_header(fp, max_header_size=10000)
+        except (OSError, *_READ_ERRORS):
+            raise
+        except Exception as exc:
+            raise ResultFileError(path, name, f"malformed .npy header ({_short(exc, 200)})") from None
         if dtype.hasobject or dtype.kind not in kinds or dtype.fields or dtype.subdtype:
             raise ResultFileError(path, name, f"dtype {dtype}: objects (pickles) and records are refused")
         if kinds == "f" and dtype.itemsize != 8:
             raise ResultFileError(path, name, f"dtype {dtype}; expected float64")
-        if found != shape and not (shape is None and len(found) == 1):
+        if found != shape and not (shape is None and len(found) == 1 and found[0] >= 0):
             raise ResultFileError(path, name, f"shape {found}; expected {shape or '(N,)'} (N = len(t))")
         size = math.prod(found) * dtype.itemsize
         if fp.tell() + size != info.file_size:
@@ -359,7 +361,7 @@ def _read_meta(path: Path, meta: np.ndarray) -> dict[str, Any]:
     try:
         meta = json.loads(str(meta[()]))
     except (ValueError, RecursionError) as exc:
-        raise fail(f"not JSON ({type(exc).__name__}: {_short(str(exc))})") from None
+        raise fail(f"not JSON ({type(exc).__name__}: {_short(exc, 200)})") from None
     if not isinstance(meta, dict) or _too_deep(meta):
         raise fail(f"expected a JSON object nested at most {MAX_JSON_DEPTH} deep")
     if meta.get("format") != _FORMAT:
@@ -396,7 +398,7 @@ def _event(fail, i: int, entry: Any, previous: float) -> Event:
         if kind == EventKind.END and typed.reason not in _END_REASONS:
             raise ValueError(f"reason {_short(typed.reason)} is not 't_final' or a stopping event kind")
     except (TypeError, ValueError) as exc:
-        raise fail(f"events[{i}] ({kind} at t = {time!r} s): bad details ({_short(str(exc))})") from None
+        raise fail(f"events[{i}] ({kind} at t = {time!r} s): bad details ({_short(exc, 200)})") from None
     return Event(float(time), EventKind(kind), typed)
 
 

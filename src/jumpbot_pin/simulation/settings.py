@@ -183,7 +183,7 @@ class WorkBudget:
         self.max_steps = max_steps
         self.limit, self.t_final = settings.max_wall_time, settings.t_final
         self.checkpoint = max_steps if self.limit is None else 0
-        self.started = time.perf_counter()
+        self.started = 0.0
 
     def start(self) -> None:
         """Start the wall clock (at the start of the loop)."""
