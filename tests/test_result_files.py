@@ -90,8 +90,8 @@ def refused(path, member, *words) -> ResultFileError:
     assert error.argument == "path" and error.path == str(path)
     if member is not None:
         assert f"member '{member}'" in str(error)
-    for word in words:
-        assert word in str(error), str(error)
+    for word in words:  # (in the problem: the path holds the test's name)
+        assert word in error.problem, str(error)
     return error
 
 
