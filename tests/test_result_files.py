@@ -368,7 +368,7 @@ def test_the_row_count_is_ts_and_the_first_member_that_disagrees_is_named(saved)
     refused(rewrite(saved, phase=np.full(n - 1, "air")), "phase", "shape", f"({n},)")
     refused(rewrite(saved, energy=np.zeros(n + 1)), "energy", "shape")
     refused(rewrite(saved, torque_clips=np.zeros(4, dtype=np.int64)), "torque_clips", "(3,)")
-    refused(rewrite(saved, _meta=np.array(["{}", "{}"])), "_meta", "shape")
+    refused(rewrite(saved, _meta=np.array(["{}", "{}"])), "_meta", "shape (2,); expected ()")
 
 
 @SETTINGS

@@ -307,12 +307,13 @@ def _read_member(path: Path, fp, info: zipfile.ZipInfo, shape: tuple | None) -> 
             raise
         except Exception as exc:
             raise ResultFileError(path, name, f"malformed .npy header ({_short(exc, 200)})") from None
-        if dtype.hasobject or dtype.kind not in kinds or dtype.fields or dtype.subdtype:
-            raise ResultFileError(path, name, f"dtype {dtype}: objects (pickles) and records are refused")
-        if kinds == "f" and dtype.itemsize != 8:
-            raise ResultFileError(path, name, f"dtype {dtype}; expected float64")
+        odd = dtype.hasobject or dtype.kind not in kinds or dtype.fields or dtype.subdtype
+        if odd or (kinds == "f" and dtype.itemsize != 8):
+            want = {"f": "float64", "U": "unicode", "iu": "integer"}[kinds]
+            raise ResultFileError(path, name, f"dtype {dtype}, not {want} (no objects, pickles, records)")
+        want = "(N,)" if shape is None else shape
         if found != shape and not (shape is None and len(found) == 1 and found[0] >= 0):
-            raise ResultFileError(path, name, f"shape {found}; expected {shape or '(N,)'} (N = len(t))")
+            raise ResultFileError(path, name, f"shape {found}; expected {want} (N = len(t))")
         size = math.prod(found) * dtype.itemsize
         if fp.tell() + size != info.file_size:
             raise ResultFileError(path, name, f"holds {info.file_size - fp.tell()} bytes of data, not {size}")
@@ -338,13 +339,6 @@ def _checked_arrays(path: Path, arrays: dict[str, np.ndarray]) -> dict[str, np.n
         raise ResultFileError(path, "torque_clips", f"counts {clips.tolist()} are not non-negative int64")
     arrays["torque_clips"] = clips.astype(np.int64)
     return arrays
-
-
-def _finite(value: Any) -> bool:
-    try:
-        return is_real(value) and math.isfinite(value)
-    except OverflowError:  # an int beyond float's range
-        return False
 
 
 def _too_deep(value: Any, depth: int = 0) -> bool:
@@ -382,7 +376,11 @@ def _event(fail, i: int, entry: Any, previous: float) -> Event:
     if not isinstance(entry, list) or len(entry) != 3:
         raise fail(f"events[{i}]: expected [time, kind, details], got {_short(entry)}")
     time, kind, details = entry
-    if not _finite(time):
+    try:
+        finite = is_real(time) and math.isfinite(time)
+    except OverflowError:  # an int beyond float's range
+        finite = False
+    if not finite:
         raise fail(f"events[{i}]: time {_short(time)} is not a finite number")
     if time < previous:
         raise fail(f"events[{i}]: at t = {time!r} s, before the event before it (events are in time order)")
