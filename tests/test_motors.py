@@ -235,3 +235,13 @@ def test_the_default_jump_reports_hold_current_and_time(re40_robot):
     assert 10.0 < motors["final_current_A"]["knee"] < 13.0  # the tip-toe stance is expensive
     assert 10.0 < motors["hold_time_s"] < 40.0
     assert motors["peak_winding_temperature_C"]["knee"] > motors["peak_winding_temperature_C"]["hip"] > 25.0
+
+
+def test_free_flight_with_rotors_conserves_the_energy_that_counts_them(re40_robot):
+    q0 = np.array([0.0, 1.0, 0.3, -0.4, 0.6, -0.3])
+    v0 = np.array([0.3, 1.0, 2.0, -1.0, 1.5, 0.5])
+    result = simulate(re40_robot, lambda t, p, q, v: np.zeros(3), q0, v0, 0.3, phase="air", stop_on=())
+    drift = np.max(np.abs(result.energy - result.energy[0])) / abs(result.energy[0])
+    assert drift < 1e-9
+    links_only = result.energy - 0.5 * np.sum(re40_robot.air.model.armature * result.v**2, axis=1)
+    assert np.max(np.abs(links_only - links_only[0])) > 1e3 * drift * abs(result.energy[0])  # the term matters

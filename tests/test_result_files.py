@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 import jumpbot_pin
 from jumpbot_pin.errors import InvalidArgumentError, JumpbotError, ResultFileError
 from jumpbot_pin.simulation import SimulationResult, events, simulate
-from jumpbot_pin.simulation import result as result_module
+from jumpbot_pin.simulation import result_file as result_module
 
 ROBOT = jumpbot_pin.load(actuators="ideal")
 SETTINGS = settings(
@@ -600,7 +600,7 @@ def test_every_details_field_has_a_type_the_loader_checks():
     assert len(details) >= 8
     for cls in details:
         for f in dataclasses.fields(cls):
-            assert f.type in result_module._FIELD_TYPES, (cls.__name__, f.name, f.type)
+            assert f.type in result_module.FIELD_TYPES, (cls.__name__, f.name, f.type)
 
 
 json_values = st.recursive(

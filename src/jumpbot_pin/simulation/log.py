@@ -7,7 +7,7 @@ on. At the end every row gets, from the model alone (no integration state):
             GRF F = ṗ − M g_vec (Newton), i.e. (ṗx, ṗz + M g);
             ZMP x = x_COG − (z_COG ṗx / M − L̇ / M) / (ṗz / M + g),   L̇ counter-clockwise (about −y)
     air     GRF = 0, ZMP = NaN
-    both    COG (x, z) and its velocity p / M; energy = ½ q̇ᵀ H q̇ + M g z_COG
+    both    COG (x, z) and its velocity p / M; energy = ½ q̇ᵀ H q̇ + M g z_COG (H with the rotors' armature)
 """
 
 from __future__ import annotations
@@ -109,6 +109,7 @@ def derived_quantities(
     ma, mg = robot.air.model, robot.ground.model
     da, dg = ma.createData(), mg.createData()
     mass, g0 = robot.mass, robot.gravity
+    armature = np.asarray(ma.armature)
     tau_ground = np.zeros(4)
     a6 = np.zeros(6)
     for i in range(n):
@@ -132,5 +133,6 @@ def derived_quantities(
             p = da.hg.linear
         com[i, 0], com[i, 1] = c[0], c[2]
         com_velocity[i, 0], com_velocity[i, 1] = p[0] / mass, p[2] / mass
-        energy[i] = pin.computeKineticEnergy(ma, da, qi, vi) + mass * g0 * com[i, 1]
+        rotors = 0.5 * float(armature @ (vi * vi))  # the rotors through their gears (model.armature)
+        energy[i] = pin.computeKineticEnergy(ma, da, qi, vi) + rotors + mass * g0 * com[i, 1]
     return {"grf": grf, "com": com, "com_velocity": com_velocity, "zmp": zmp, "energy": energy}
