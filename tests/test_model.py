@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from support.finite_differences import christoffel_coriolis, fd_jacobian
 
+import jumpbot_pin
 from jumpbot_pin import CONTACT_POINTS, JUMPBOT_LINKS, InvalidArgumentError
 
 GRAVITY = 9.81
@@ -456,3 +458,17 @@ def test_python_ints_too_large_for_a_float_are_refused(model, value):
     with pytest.raises(InvalidArgumentError) as info:
         model.mass_matrix(q)
     assert info.value.argument == "q" and "too large" in str(info.value)
+
+
+def test_a_prismatic_joint_below_a_revolute_one_can_overflow_h_and_is_refused():
+    model = pin.Model()
+    hinge = model.addJoint(0, pin.JointModelRY(), pin.SE3.Identity(), "hinge")
+    slider = model.addJoint(hinge, pin.JointModelPX(), pin.SE3.Identity(), "slider")
+    for joint in (hinge, slider):
+        model.appendBodyToJoint(joint, pin.Inertia(1.0, np.zeros(3), np.eye(3) * 0.01), pin.SE3.Identity())
+    arm = jumpbot_pin.PlanarModel(model, ["hinge", "slider"])
+    assert np.all(np.isfinite(arm.mass_matrix([0.3, 1e3])))
+    for call in (lambda: arm.mass_matrix([0.3, 1e300]), lambda: arm.gravity([0.3, 1e308])):
+        with pytest.raises(InvalidArgumentError) as info:
+            call()
+        assert info.value.argument == "q"

@@ -72,6 +72,21 @@ def _plain(a, b, c, shape: tuple[int]) -> bool:
 _FLOAT64 = np.dtype(np.float64)
 
 
+def _is_prismatic(model: pin.Model, joint: int) -> bool:
+    name = model.joints[joint].shortname()
+    return name.startswith("JointModelP") and not name.startswith("JointModelPlanar")
+
+
+def _has_revolute_ancestor(model: pin.Model, joint: int) -> bool:
+    """Whether a revolute joint lies between ``joint`` and the root."""
+    parent = model.parents[joint]
+    while parent > 0:
+        if model.joints[parent].shortname().startswith("JointModelR"):
+            return True
+        parent = model.parents[parent]
+    return False
+
+
 class PlanarModel:
     """A planar rigid-body model: Pinocchio model + data, seen in the plane of motion.
 
@@ -138,6 +153,11 @@ class PlanarModel:
         self._n_act = len(actuated)
         self._all_actuated = self._n_act == self.nv and contiguous and lo == 0
         self._vector_shape = (self.nv,)
+        # H(q) and g(q) depend on the coordinates only through the joint angles (bounded sines and cosines)
+        # unless a prismatic joint moves below a revolute one: then a huge q can overflow them.
+        self._bounded_terms = not any(
+            _is_prismatic(model, j) and _has_revolute_ancestor(model, j) for j in range(1, model.njoints)
+        )
         self._frame_ids: dict[str, int] = {}
         for index, frame in enumerate(model.frames):
             self._frame_ids.setdefault(frame.name, index)
@@ -198,7 +218,7 @@ class PlanarModel:
             q = as_vector(q, self.nq, "q")
         out = pin.crba(self.model, self.data, q)
         # H is positive semi-definite, |H_ij| <= sqrt(H_ii H_jj): an overflow shows on the diagonal
-        if math.isfinite(sum(out.diagonal().tolist())):
+        if self._bounded_terms or math.isfinite(sum(out.diagonal().tolist())):
             return out
         raise overflow_error("H", q=q)
 
@@ -215,7 +235,7 @@ class PlanarModel:
         """g(q) of Eq. (1): (nv,) generalized gravity forces, N m or N (= ∂V/∂q)."""
         q = as_vector(q, self.nq, "q")
         out = pin.computeGeneralizedGravity(self.model, self.data, q)
-        if math.isfinite(sum(out.tolist())):
+        if self._bounded_terms or math.isfinite(sum(out.tolist())):
             return out
         raise overflow_error("g", q=q)
 
