@@ -24,12 +24,14 @@ import jumpbot_pin
 from jumpbot_pin.errors import InvalidArgumentError, JumpbotError, ResultFileError
 from jumpbot_pin.simulation import SimulationResult, events, simulate
 from jumpbot_pin.simulation import result_file as result_module
+from jumpbot_pin.simulation.events import LiftoffDetails
 
 ROBOT = jumpbot_pin.load(actuators="ideal")
 SETTINGS = settings(
     max_examples=40, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
-OLD_FILE = Path("/tmp/base_jump/trajectory.npz")  # written by the previous release
+#: written by the previous release (f459265): a 0.05 m jump, 0.45 s at 250 Hz, saved with its format
+OLD_FILE = Path(__file__).parent / "support" / "previous_release_result.npz"
 FLOATS = ("t", "q", "v", "tau", "grf", "com", "com_velocity", "zmp", "energy")
 COLUMNS = {"q": 6, "v": 6, "tau": 3, "grf": 2, "com": 2, "com_velocity": 2}
 MEMBERS = (*FLOATS, "phase", "torque_clips", "_meta")
@@ -145,11 +147,12 @@ def test_files_written_by_save_load_back_exactly(saved):
 
 
 def test_the_previous_releases_file_still_loads():
-    if not OLD_FILE.exists():
-        pytest.skip(f"{OLD_FILE} (written by the previous release) is not on this machine")
     result = SimulationResult.load(OLD_FILE)
-    assert result.run_id is None and len(result) == 2007 and result.end_reason == "t_final"
-    assert [e.kind for e in result.events] == ["liftoff", "touchdown", "liftoff", "touchdown", "end"]
+    assert result.run_id is None and len(result) == 118 and result.end_reason == "t_final"
+    assert [e.kind for e in result.events] == ["liftoff", "touchdown", "end"]
+    liftoff = result.first_event("liftoff")
+    assert isinstance(liftoff.details, LiftoffDetails) and liftoff.details["Fz"] == liftoff.details.Fz
+    assert result.settings["control_rate"] == 250.0 and result.phase[0] == "ground"
 
 
 def test_run_id_is_kept_in_the_metadata_and_read_back(saved, tmp_path):
