@@ -244,4 +244,5 @@ def test_free_flight_with_rotors_conserves_the_energy_that_counts_them(re40_robo
     drift = np.max(np.abs(result.energy - result.energy[0])) / abs(result.energy[0])
     assert drift < 1e-9
     links_only = result.energy - 0.5 * np.sum(re40_robot.air.model.armature * result.v**2, axis=1)
-    assert np.max(np.abs(links_only - links_only[0])) > 1e3 * drift * abs(result.energy[0])  # the term matters
+    changed = np.max(np.abs(links_only - links_only[0]))
+    assert changed > 1e3 * drift * abs(result.energy[0])  # the rotor term matters

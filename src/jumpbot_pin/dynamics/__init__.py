@@ -5,6 +5,7 @@ the partitioned dynamics of Eqs. (4)-(8) and the COG/trunk task solver.
 """
 
 from .contact import TipContact, pad_ground_state
+from .joints import JointLimits
 from .jumpbot import (
     ACTUATED_JOINTS,
     AIR_JOINTS,
@@ -19,7 +20,7 @@ from .jumpbot import (
     load_planar,
 )
 from .partition import PartitionedDynamics, partition, partition_terms, passive_acceleration
-from .planar_model import JointLimits, PlanarModel
+from .planar_model import PlanarModel
 from .task_space import GroundTaskSolver, GroundTaskState, balance_gains
 
 __all__ = [

@@ -25,33 +25,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from ..checks import as_vector, overflow_error
 from ..errors import InvalidArgumentError
+from .joints import JointLimits, prismatic_below_revolute
 
 __all__ = ["PlanarModel", "JointLimits"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-
-@dataclass(frozen=True)
-class JointLimits:
-    """Position, velocity and effort limits of the coordinates, from the description.
-
-    Attributes:
-        lower, upper: (nq,) position limits (rad or m).
-        velocity: (nv,) speed limits (rad/s or m/s).
-        effort: (nv,) torque or force limits (N m or N); 0 for unactuated coordinates.
-    """
-
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity: np.ndarray
-    effort: np.ndarray
 
 
 def _plain(a, b, c, shape: tuple[int]) -> bool:
@@ -70,21 +54,6 @@ def _plain(a, b, c, shape: tuple[int]) -> bool:
 
 
 _FLOAT64 = np.dtype(np.float64)
-
-
-def _is_prismatic(model: pin.Model, joint: int) -> bool:
-    name = model.joints[joint].shortname()
-    return name.startswith("JointModelP") and not name.startswith("JointModelPlanar")
-
-
-def _has_revolute_ancestor(model: pin.Model, joint: int) -> bool:
-    """Whether a revolute joint lies between ``joint`` and the root."""
-    parent = model.parents[joint]
-    while parent > 0:
-        if model.joints[parent].shortname().startswith("JointModelR"):
-            return True
-        parent = model.parents[parent]
-    return False
 
 
 class PlanarModel:
@@ -155,9 +124,7 @@ class PlanarModel:
         self._vector_shape = (self.nv,)
         # H(q) and g(q) depend on the coordinates only through the joint angles (bounded sines and cosines)
         # unless a prismatic joint moves below a revolute one: then a huge q can overflow them.
-        self._bounded_terms = not any(
-            _is_prismatic(model, j) and _has_revolute_ancestor(model, j) for j in range(1, model.njoints)
-        )
+        self._bounded_terms = not prismatic_below_revolute(model)
         self._frame_ids: dict[str, int] = {}
         for index, frame in enumerate(model.frames):
             self._frame_ids.setdefault(frame.name, index)
