@@ -136,3 +136,66 @@ def test_work_is_bounded_on_the_command_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "max_wall_time" in err
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists() and _leftovers(tmp_path) == []
+
+
+def test_a_holder_that_has_not_written_its_pid_yet_still_holds_the_lock(tmp_path, capsys):
+    import fcntl
+
+    out = tmp_path / "out"
+    fd = os.open(tmp_path / ".out.lock", os.O_CREAT | os.O_RDWR)
+    fcntl.flock(fd, fcntl.LOCK_EX)  # held, file still empty
+    try:
+        assert main(QUICK + ["--out", str(out)]) == 1
+        assert "another jumpbot run" in capsys.readouterr().err
+    finally:
+        os.close(fd)
+    assert main(QUICK + ["--out", str(out)]) == 0  # released: the next run goes ahead
+
+
+def test_a_failing_swap_puts_the_previous_set_back(done, monkeypatch):
+    from jumpbot_pin.output import run_folder
+
+    before = _snapshot(done)
+    monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)  # the two-rename fallback
+    real_rename, calls = os.rename, []
+
+    def rename(src, dst):
+        calls.append(dst)
+        if len(calls) == 2:  # the staged set into place: fails (as a Ctrl-C there would)
+            raise KeyboardInterrupt
+        real_rename(src, dst)
+
+    monkeypatch.setattr(run_folder.os, "rename", rename)
+    with pytest.raises(KeyboardInterrupt):
+        with OutputFolder(done) as folder:
+            (folder.path / "summary.json").write_text("{}")
+            folder.commit()
+    monkeypatch.setattr(run_folder.os, "rename", real_rename)
+    assert _snapshot(done) == before and _leftovers(done.parent) == []
+
+
+def test_the_swap_is_one_exchange_and_the_folder_keeps_the_usual_permissions(done):
+    old_inode = done.stat().st_ino
+    with OutputFolder(done) as folder:
+        (folder.path / "summary.json").write_text("{}")
+        folder.commit()
+    assert done.stat().st_ino != old_inode and (done.stat().st_mode & 0o777) == 0o777 & ~_umask()
+    assert sorted(p.name for p in done.iterdir()) == ["summary.json"]
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+@pytest.mark.parametrize("html", ["same", "above"])
+def test_paths_that_cannot_work_are_refused_before_simulating(tmp_path, monkeypatch, capsys, html):
+    monkeypatch.chdir(tmp_path)
+    assert main(QUICK + ["--out", "."]) == 1
+    assert "working folder" in capsys.readouterr().err
+    target = tmp_path / "o" / "run"
+    page = target if html == "same" else target.parent
+    assert main(QUICK + ["--out", str(target), "--html", str(page)]) == 1
+    assert "replace the output folder" in capsys.readouterr().err
+    assert _leftovers(tmp_path) == []

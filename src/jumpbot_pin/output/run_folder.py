@@ -1,10 +1,14 @@
 """An output folder that is written whole or not at all, by one run at a time.
 
 A run's files are written into a fresh staging folder beside the target (``.NAME.staging-*``); only when
-every file is there does :meth:`OutputFolder.commit` swap it into place (the previous set is moved aside and
-removed). A run that fails or is interrupted leaves the previous set as it was. A lock file beside the
-target (``.NAME.lock``, holding the owner's process id) keeps a second run off the same folder; a lock whose
-process has died is taken over. Every run has a ``run_id`` that all its files carry.
+every file is there does :meth:`OutputFolder.commit` swap it into place: one atomic exchange of the two
+folders (Linux ``renameat2(RENAME_EXCHANGE)``), after which the previous set, now in the staging path, is
+removed. Where the exchange is not available the previous set is renamed aside and put back if the second
+rename fails. A run that fails or is interrupted leaves the previous set as it was.
+
+A second run on the same folder is kept off by an exclusive ``flock`` on a lock file beside the target
+(``.NAME.lock``, holding the owner's process id for the message); the kernel releases it when its process
+ends, however it ends. Every run has a ``run_id`` that all its files carry.
 
 A file outside the folder (``--html elsewhere.html``) is staged beside its target and moved into place by
 the same commit.
@@ -13,7 +17,10 @@ the same commit.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
 import datetime
+import fcntl
 import os
 import shutil
 import tempfile
@@ -44,14 +51,28 @@ def new_run_id() -> str:
     return f"{stamp}-{uuid.uuid4().hex[:8]}"
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
+_RENAME_EXCHANGE = 2
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically (Linux renameat2); False where the system cannot."""
+    libc_name = ctypes.util.find_library("c")
+    renameat2 = getattr(ctypes.CDLL(libc_name, use_errno=True), "renameat2", None) if libc_name else None
+    if renameat2 is None:
         return False
-    except PermissionError:
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
         return True
-    return True
+    errno = ctypes.get_errno()
+    if errno in (38, 22, 95):  # ENOSYS, EINVAL, EOPNOTSUPP: not on this kernel or file system
+        return False
+    raise OSError(errno, os.strerror(errno), str(b))
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 class OutputFolder:
@@ -76,7 +97,7 @@ class OutputFolder:
         self.lock = self.target.parent / f".{self.target.name}.lock"
         self.path: Path | None = None
         self._staged_extra: dict[Path, Path] = {}
-        self._locked = False
+        self._lock_fd: int | None = None
 
     # -- set-up ---------------------------------------------------------------------------------------
     def __enter__(self) -> OutputFolder:
@@ -96,9 +117,17 @@ class OutputFolder:
         return self
 
     def _check_target(self) -> None:
+        target = self.target.resolve()
         parent = self.target.parent
         if self.target.exists() and not self.target.is_dir():
             raise OutputFolderError(self.target, "the output folder is a file")
+        if target == Path(target.anchor) or Path.cwd().resolve().is_relative_to(target):
+            raise OutputFolderError(
+                self.target, "the output folder may not be the working folder, one above it or the root"
+            )
+        for path in self.extra:
+            if path.resolve() == target or path.resolve() in target.parents:
+                raise OutputFolderError(path, "an output file would replace the output folder")
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -116,30 +145,33 @@ class OutputFolder:
                 raise OutputFolderError(path, "an output file is a folder")
 
     def _acquire(self) -> None:
-        for _ in range(2):
+        """Take the exclusive lock on ``.NAME.lock`` (refuse when another live run holds it)."""
+        while True:
             try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
-            except FileExistsError:
-                try:
-                    owner = int(self.lock.read_text().split()[0])
-                except (OSError, ValueError, IndexError):
-                    owner = -1
-                if owner > 0 and _pid_alive(owner):
-                    raise OutputFolderError(
-                        self.target, f"another jumpbot run (process {owner}) is writing this output folder"
-                    ) from None
-                with contextlib.suppress(FileNotFoundError):
-                    self.lock.unlink()  # its owner has died: take the lock over
-                continue
+                fd = os.open(self.lock, os.O_CREAT | os.O_RDWR, 0o644)
             except OSError as exc:
                 raise OutputFolderError(
                     self.lock.parent, f"cannot lock the output folder ({exc.strerror})"
                 ) from None
-            with os.fdopen(fd, "w") as fh:
-                fh.write(f"{os.getpid()} {self.run_id}\n")
-            self._locked = True
-            return
-        raise OutputFolderError(self.target, "cannot lock the output folder")
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                owner = os.read(fd, 100).decode("utf-8", "replace").split()[:1]
+                os.close(fd)
+                who = f"process {owner[0]}" if owner else "another process"
+                raise OutputFolderError(
+                    self.target, f"another jumpbot run ({who}) is writing this output folder"
+                ) from None
+            try:  # the lock file we hold must still be the one at the path (not unlinked by its last owner)
+                same = os.fstat(fd).st_ino == os.stat(self.lock).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                break
+            os.close(fd)
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()} {self.run_id}\n".encode())
+        self._lock_fd = fd
 
     # -- use ------------------------------------------------------------------------------------------
     def _inside(self, path: Path) -> bool:
@@ -153,19 +185,31 @@ class OutputFolder:
         return self._staged_extra[path]
 
     def commit(self) -> None:
-        """Move the staged set into place: the target folder, then the extra files."""
-        old = None
-        if self.target.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-", dir=self.target.parent))
-            os.rename(self.target, old / "set")
-        os.rename(self.path, self.target)
-        self.path = None
+        """Move the staged set into place: the target folder (one exchange), then the extra files."""
+        mask = _umask()
+        os.chmod(self.path, 0o777 & ~mask)  # mkdtemp made it 0700
+        staging = self.path
+        if not self.target.exists():
+            os.rename(staging, self.target)
+            self.path = None
+        elif _exchange(staging, self.target):
+            pass  # the previous set is now at the staging path, removed by the tear-down
+        else:
+            aside = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-", dir=self.target.parent))
+            os.rename(self.target, aside / "set")
+            try:
+                os.rename(staging, self.target)
+            except BaseException:
+                os.rename(aside / "set", self.target)  # put the previous set back
+                raise
+            finally:
+                if self.target.exists():  # the new set, or the previous one put back: ``aside`` can go
+                    shutil.rmtree(aside, ignore_errors=True)
+            self.path = None
         for path, staged in self._staged_extra.items():
-            os.chmod(staged, 0o644)
+            os.chmod(staged, 0o666 & ~mask)
             os.replace(staged, path)
         self._staged_extra.clear()
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
 
     # -- tear-down ------------------------------------------------------------------------------------
     def _cleanup(self) -> None:
@@ -176,10 +220,11 @@ class OutputFolder:
             with contextlib.suppress(FileNotFoundError):
                 staged.unlink()
         self._staged_extra.clear()
-        if self._locked:
+        if self._lock_fd is not None:
             with contextlib.suppress(FileNotFoundError):
-                self.lock.unlink()
-            self._locked = False
+                self.lock.unlink()  # while still held: a run waiting on the old file sees it is gone
+            os.close(self._lock_fd)
+            self._lock_fd = None
 
     def __exit__(self, *exc) -> None:
         self._cleanup()
