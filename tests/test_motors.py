@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 
 import jumpbot_pin
 from jumpbot_pin import DescriptionError, InfeasibleJumpError, InvalidArgumentError, simulate
+from jumpbot_pin.control import JumpController
 from jumpbot_pin.jump import run_jump
 from jumpbot_pin.motors import RE40_FILE, ThermalModel, load_actuator_parameters
 from jumpbot_pin.planning import JumpTarget, plan_push_off
@@ -246,3 +247,12 @@ def test_free_flight_with_rotors_conserves_the_energy_that_counts_them(re40_robo
     links_only = result.energy - 0.5 * np.sum(re40_robot.air.model.armature * result.v**2, axis=1)
     changed = np.max(np.abs(links_only - links_only[0]))
     assert changed > 1e3 * drift * abs(result.energy[0])  # the rotor term matters
+
+
+def test_every_logged_torque_is_inside_the_envelope_even_at_events_between_samples(re40_robot):
+    plan = plan_push_off(re40_robot, JumpTarget(height=0.157), check_torque=False)  # rides the envelope
+    controller = JumpController(re40_robot, plan)
+    q0, v0 = controller.initial_state
+    result = simulate(re40_robot, controller, q0, v0, 0.7, control_rate=200.0)
+    assert result.torque_clips.sum() > 0 and len(result.events) > 3
+    assert _inside_envelope(re40_robot, result) <= 1e-12

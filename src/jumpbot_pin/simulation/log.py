@@ -29,7 +29,12 @@ CHECK_EVERY_ROWS = 1024
 
 
 class Log:
-    """Rows and events in the order they happen; the torque of each row is the one held when it is added."""
+    """Rows and events in the order they happen, each row with the torque applied at its state.
+
+    Ideal actuators: the torque held when the row is added. Geared motors: the held command limited to the
+    envelope at the row's joint speeds, as the plant applies it there (at a sample row that is the sample's
+    own torque; at an event or reset row between samples it can be lower).
+    """
 
     def __init__(self, actuation: Actuation) -> None:
         self.actuation = actuation
@@ -46,7 +51,10 @@ class Log:
         self.phase.append(phase)
         self.q.append(q)
         self.v.append(v)
-        self.tau.append(self.actuation.tau)
+        actuation = self.actuation
+        self.tau.append(
+            np.array(actuation.applied(v[3:].tolist())) if actuation.speed_dependent else actuation.tau
+        )
 
     def event(self, t: float, kind: EventKind, details: EventDetails) -> None:
         """Add an event."""

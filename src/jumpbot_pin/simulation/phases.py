@@ -237,10 +237,16 @@ class GroundPhase(HybridPhase):
         return q
 
     def tip_lift(self, y: np.ndarray) -> float:
-        """Vertical acceleration of the foot tip of the ground state y (8,) if released (air ABA), m/s²."""
-        q = np.concatenate((self.pivot, y[:4]))
-        v = np.concatenate((np.zeros(2), y[4:]))
-        return float(pin.aba(self.air_model, self.air_data, q, v, self.air_tau)[1])
+        """Vertical acceleration of the foot tip of the ground state y (8,) if released (air ABA), m/s².
+
+        Under the torque the plant applies at this state (for geared motors: limited at its joint speeds).
+        """
+        q, v = pad_ground_state(y[:4], y[4:], self.pivot)
+        tau = self.air_tau
+        if self.actuation.speed_dependent:
+            tau = np.zeros(6)
+            tau[3:] = self.actuation.applied(y[5:].tolist())
+        return float(pin.aba(self.air_model, self.air_data, q, v, tau)[1])
 
 
 class AirPhase(HybridPhase):
