@@ -196,6 +196,7 @@ def test_the_largest_feasible_height_under_the_envelope_runs_and_lands(re40_robo
         plan_push_off(re40_robot, JumpTarget(height=0.157))  # feasible at ± 20 N m, not for the RE 40
     best = info.value.largest_feasible
     assert 0.09 < best < 0.12 and "knee" in str(info.value)
+    assert f"{best:.3f} m" in str(info.value) and best == round(best, 3)  # the height named is the one run
     outcome = run_jump(re40_robot, JumpTarget(height=best), t_final=1.5)
     assert outcome.summary["landed"] and _inside_envelope(re40_robot, outcome.result) <= 1e-9
 

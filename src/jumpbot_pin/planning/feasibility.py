@@ -137,8 +137,8 @@ def plan_push_off(robot: Jumpbot, target: JumpTarget, *, check_torque: bool = Tr
 def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: float = 1e-3) -> float | None:
     """Largest jump height (m) whose push-off stays within the torque and other limits, by bisection.
 
-    Searched between 1 mm and ``target.height`` with the other settings of ``target``; None if even 1 mm
-    is infeasible.
+    Searched between 1 mm and ``target.height`` with the other settings of ``target``, to ``tolerance``
+    (m), and rounded down to a whole multiple of it; None if even 1 mm is infeasible.
     """
     target = target.for_robot(robot)
 
@@ -160,4 +160,5 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
             low = mid
         else:
             high = mid
-    return low
+    rounded = math.floor(low / tolerance) * tolerance  # a height that prints as itself and is feasible
+    return rounded if rounded >= 1e-3 and feasible(rounded) else low
