@@ -160,5 +160,5 @@ def largest_feasible_height(robot: Jumpbot, target: JumpTarget, *, tolerance: fl
             low = mid
         else:
             high = mid
-    rounded = math.floor(low / tolerance) * tolerance  # a height that prints as itself and is feasible
+    rounded = round(math.floor(low / tolerance) * tolerance, 12)  # a height that prints as itself
     return rounded if rounded >= 1e-3 and feasible(rounded) else low
