@@ -257,3 +257,9 @@ def test_every_logged_torque_is_inside_the_envelope_even_at_events_between_sampl
     result = simulate(re40_robot, controller, q0, v0, 0.7, control_rate=200.0)
     assert result.torque_clips.sum() > 0 and len(result.events) > 3
     assert _inside_envelope(re40_robot, result) <= 1e-12
+
+
+def test_motor_figures_given_for_ideal_actuators_are_refused():
+    with pytest.raises(InvalidArgumentError) as info:
+        jumpbot_pin.load(actuators="ideal", supply_voltage=24.0)
+    assert info.value.argument == "supply_voltage"

@@ -29,6 +29,14 @@ MOVED_MODULES = {
 }
 
 
+#: what else changed for the users of an old module
+_NOTES = {
+    "jumpbot_pin.robot": " (load() now gives the RE 40 motors; load(actuators='ideal') the previous ±20 N m)",
+    "jumpbot_pin.controller": " (computed_torque, a transcription for tests, is no longer shipped)",
+    "jumpbot_pin.viewer": " (find_chromium and screenshot_html, used by tests only, are no longer shipped)",
+}
+
+
 class _MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
     """Finds the old module names and fills a fresh module with the new module's public names."""
 
@@ -42,8 +50,10 @@ class _MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
 
     def exec_module(self, module) -> None:
         new = MOVED_MODULES[module.__name__]
+        note = _NOTES.get(module.__name__, "")
         warnings.warn(
-            f"{module.__name__} is deprecated and will be removed in the next release; import from {new}",
+            f"{module.__name__} is deprecated and will be removed in the next release; "
+            f"import from {new}{note}",
             DeprecationWarning,
             stacklevel=2,
         )

@@ -178,7 +178,9 @@ class Jumpbot:
         description: the checked :class:`~jumpbot_pin.description.RobotDescription`.
         air: :class:`AirModel` (nq = 6).
         ground: :class:`GroundModel` (nq = 4) pinned at the origin; :meth:`ground_at` for another pivot.
-        torque_limit: (3,) motor torque limits (ankle, knee, hip) from the URDF, N m.
+        actuators: the joint motors (:mod:`jumpbot_pin.motors`): ``GearedMotors`` or ``IdealActuators``.
+        torque_limit: (3,) the most torque each motor gives at rest (ankle, knee, hip), N m: the URDF effort
+            limit for ideal actuators, τ_max(0) of the envelope for geared motors.
         link_lengths: {"foot", "shank", "thigh", "trunk"} → m, joint to joint (foot: tip to ankle).
         mass: total mass, kg.
     """

@@ -35,6 +35,20 @@ def make_actuators(
             transmission (re40).
     """
     if kind == "ideal":
+        given = [
+            name
+            for name, value in (
+                ("supply_voltage", supply_voltage),
+                ("current_limit", current_limit),
+                ("gear_efficiency", gear_efficiency),
+                ("path", path),
+            )
+            if value is not None
+        ]
+        if given:
+            raise InvalidArgumentError(
+                given[0], "applies to geared motors only, not to ideal actuators", kind
+            )
         return IdealActuators([description.joints[j].effort for j in joints])
     if kind != "re40":
         raise InvalidArgumentError("actuators", f"expected one of {list(ACTUATOR_KINDS)}", kind)

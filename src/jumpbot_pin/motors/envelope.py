@@ -11,8 +11,10 @@ efficiency η, seen at the joint (joint speed ω, joint torque τ; motor speed N
 
 so the envelope τ_min(ω) ≤ τ ≤ τ_max(ω) is τ at the two ends of the current range (τ grows with i). For a
 delivered torque the motor's current, terminal voltage U_t = R i + e, electrical power U_t i and copper
-loss R i² follow. At ω = 0 the stall torque at the joint is N η k_t U / R (≈ 17.0 N m for the RE 40 at 48 V,
-η = 0.85), the no-load joint speed U / (k_t N) (≈ 99.5 rad/s).
+loss R i² follow. At ω = 0 the joint gives N η k_t min(I_max, U / R) (≈ 16.4 N m for the RE 40 at 48 V,
+η = 0.85 and the 40 A amplifier, just below the 41 A stall current); the no-load joint speed is U / (k_t N)
+(≈ 99.5 rad/s). The terminal resistance is taken at 25 °C: a hot winding (R about 1.5 × at 155 °C) gives
+less torque on the voltage line and heats faster.
 
 :class:`IdealActuators` is the paper's idealisation: a torque source of ± the URDF effort limit (20 N m), no
 rotor inertia, no electrical figures.

@@ -70,7 +70,9 @@ class ThermalModel:
     def time_to_reach(self, rise: float, loss: float, start=(0.0, 0.0)) -> float:
         """Time (s) until the winding rise reaches ``rise`` K at constant ``loss`` W from ``start`` (or inf).
 
-        The winding rise grows monotonically towards its steady value from below; found by bisection.
+        The winding's rise may dip first (a hot winding on a cool housing) but crosses ``rise`` once on its
+        way to the steady value; found by doubling, then bisection. With R at 25 °C (see the envelope), hot
+        windings reach it sooner than this says.
         """
         x0 = np.array(start, dtype=float)
         if x0[0] >= rise:

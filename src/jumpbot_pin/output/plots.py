@@ -123,8 +123,12 @@ def com_figure(result, plan=None):
     return fig
 
 
-def signals_figure(result, torque_limit: float = 20.0):
-    """Joint angles, motor torques, ground reaction, ZMP and phase over time."""
+def signals_figure(result, torque_limit: float | None = 20.0):
+    """Joint angles, motor torques, ground reaction, ZMP and phase over time.
+
+    ``torque_limit`` (N m) draws ± a constant limit on the torques (ideal actuators); None draws none (geared
+    motors, whose speed-dependent limit ``motors.png`` shows).
+    """
     fig, axes = plt.subplots(5, 1, sharex=True, figsize=(7.5, 9.5))
     for ax in axes:
         _shade_phases(ax, result)
@@ -136,7 +140,7 @@ def signals_figure(result, torque_limit: float = 20.0):
     ax = axes[1]
     for j, name in enumerate(ACTUATED_JOINTS):
         ax.plot(result.t, result.tau[:, j], label=name)
-    for sign in (1, -1):
+    for sign in (1, -1) if torque_limit is not None else ():
         ax.axhline(sign * torque_limit, color="k", lw=0.8, ls="--")
     ax.set_ylabel("torque / N m")
     ax.legend(fontsize=7, ncol=3)
@@ -170,7 +174,12 @@ def save_jump_figures(robot: Jumpbot, result, out_dir: str | Path, plan=None) ->
     figures = [
         ("configurations", configuration_figure(robot, result)),
         ("com", com_figure(result, plan)),
-        ("signals", signals_figure(result, float(robot.torque_limit.max()))),
+        (
+            "signals",
+            signals_figure(
+                result, float(robot.torque_limit.max()) if robot.actuators.kind == "ideal" else None
+            ),
+        ),
         ("motors", motor_figure(robot, result)),
     ]
     for name, fig in figures:

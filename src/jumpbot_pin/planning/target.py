@@ -27,10 +27,10 @@ class JumpTarget:
         rise: COG rise during the push-off, m.
         crouch_foot_angle: q3 at the start, rad (foot raised on its tip: below 0.87 rad, the flat foot).
         crouch_trunk_angle, takeoff_trunk_angle: θ_trunk = q3+q4+q5+q6 at start and lift-off, rad.
-        torque_limit: motor torque limit, N m; None: the robot's own (its URDF effort limits, 20 N m for
-            the RE 40: 2.5 N m stall × gear 8).
+        torque_limit: a motor torque cap, N m; None: the robot's own — the URDF effort limit (20 N m) for
+            ideal actuators, the torque–speed envelope alone for geared motors.
         torque_margin: torque the desired push-off must leave free for the feedback of Eq. (10), N m; a
-            push-off is feasible when its peak torque is at most torque_limit − torque_margin.
+            push-off is feasible when its torques stay inside the envelope (and the cap) less this margin.
         step: integration step of the desired motion, s.
     """
 

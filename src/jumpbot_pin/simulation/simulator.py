@@ -346,7 +346,9 @@ def simulate(
         controller: ``controller(t, phase, q, v) -> tau``: time (s), a :class:`~jumpbot_pin.dynamics.Phase`
             ("ground" or "air"), air coordinates q (6,) and rates v (6,) (on the ground q1, q2 = the pinned
             tip, v1 = v2 = 0; fresh copies, read-only when sampled) → motor torques (3,) N m (ankle, knee,
-            hip), clipped to ± ``robot.torque_limit``. Its ``reset(0, phase, q0, v0)`` is called first.
+            hip), limited by ``robot.actuators`` (ideal: ± the effort limit; geared motors: their
+            torque–speed envelope at the joint speeds of every evaluation). Its ``reset(0, phase, q0, v0)``
+            is called first.
         q0: (6,) initial air coordinates (m, rad).
         v0: (6,) initial rates (m/s, rad/s).
         t_final: end time, s (> 0).
