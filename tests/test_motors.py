@@ -63,13 +63,14 @@ def test_no_load_speed_and_stall(motors):
 
 
 def test_clip_keeps_torques_inside_the_envelope(motors, rng):
-    for _ in range(50):
+    for _ in range(400):
         w = rng.uniform(-120, 120, 3).tolist()
         tau = rng.uniform(-40, 40, 3).tolist()
         out, bound = motors.clip(tau, w)
         lo, hi = motors.torque_limits(np.array(w))
         assert np.all(np.array(out) >= lo - 1e-12) and np.all(np.array(out) <= hi + 1e-12)
         assert bound == (not np.allclose(out, tau))
+        np.testing.assert_array_equal(out, np.clip(tau, lo, hi))  # the fast path against the exact ends
 
 
 def test_armature_is_the_reflected_rotor_inertia_in_both_models():

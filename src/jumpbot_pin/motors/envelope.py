@@ -139,16 +139,29 @@ class GearedMotors:
         return np.array([lo for lo, _ in ends]), np.array([hi for _, hi in ends])
 
     def clip(self, tau: list[float], omega: list[float]) -> tuple[list[float], bool]:
-        """(τ within the envelope at ω, whether the envelope bound), torques and speeds as Python floats."""
-        out, bound = list(tau), False
-        ends = self._ends
-        for j in range(len(out)):
-            lo, hi = ends(j, omega[j])
-            if out[j] > hi:
-                out[j], bound = hi, True
-            elif out[j] < lo:
-                out[j], bound = lo, True
-        return out, bound
+        """(τ within the envelope at ω, whether the envelope bound), torques and speeds as Python floats.
+
+        Fast path: |τ| ≤ N η k_t min(I_max, (U − k_t N |ω|)/R) − b|ω| − c lies inside both bounds (driving is
+        the weaker side), so only torques beyond it need the exact ends.
+        """
+        out, bound = tau, False
+        for j, (driving, _, back_emf, free, i_max, b, c) in enumerate(self._fast):
+            t, w = tau[j], omega[j]
+            speed = -w if w < 0.0 else w
+            current = free - back_emf * speed
+            if current > i_max:
+                current = i_max
+            safe = driving * current - b * speed - c
+            if -safe <= t <= safe:
+                continue
+            lo, hi = self._ends(j, w)
+            if t > hi:
+                out, bound = (list(out) if out is tau else out), True
+                out[j] = hi
+            elif t < lo:
+                out, bound = (list(out) if out is tau else out), True
+                out[j] = lo
+        return (list(out) if out is tau else out), bound
 
     # -- electrical figures ---------------------------------------------------------------------------
     def current(self, tau: np.ndarray, omega: np.ndarray) -> np.ndarray:
