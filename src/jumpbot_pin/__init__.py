@@ -42,16 +42,17 @@ from .errors import (
     InvalidArgumentError,
     JumpbotError,
     JumpPlanningError,
+    ResultFileError,
     SimulationError,
     ViewerError,
 )
 from .jump import JumpMetrics, JumpOutcome, run_jump
 from .planning import JumpTarget, PushOffPlan, plan_push_off
-from .simulation import Event, SimulationResult, simulate
+from .simulation import Event, EventKind, SimulationResult, simulate
 
 compat.install()
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ACTUATED_JOINTS",
@@ -61,6 +62,7 @@ __all__ = [
     "JUMPBOT_LINKS",
     "AirModel",
     "Event",
+    "EventKind",
     "JointPD",
     "JumpController",
     "JumpMetrics",
@@ -85,6 +87,7 @@ __all__ = [
     "Phase",
     "PlanarModel",
     "RobotDescription",
+    "ResultFileError",
     "SimulationError",
     "ViewerError",
     "load",
