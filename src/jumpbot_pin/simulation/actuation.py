@@ -56,9 +56,6 @@ class Actuation:
         self.controller = controller
         self.actuators = actuators
         self.speed_dependent = actuators.kind != "ideal"
-        self.limit = np.array(actuators.torque_limits(np.zeros(3))[1], dtype=float)
-        self._limit_list = self.limit.tolist()
-        self._bounds = (-self.limit, self.limit)
         self._raw_list = [0.0, 0.0, 0.0]
         self._omega = [0.0, 0.0, 0.0]
         self._clip = actuators.clip
@@ -93,17 +90,12 @@ class Actuation:
         if not math.isfinite(a + b + c):
             raise SimulationError(f"the controller returned non-finite torques {raw.tolist()}", t)
         self.raw = raw
+        self._raw_list = [a, b, c]
         if self.speed_dependent:
-            self._raw_list = [a, b, c]
-            self._omega = omega = v[3:].tolist()
-            applied, bound = self._clip(self._raw_list, omega)
-            self.within_limits = not bound
-            return raw if not bound else np.array(applied)
-        la, lb, lc = self._limit_list
-        self.within_limits = -la <= a <= la and -lb <= b <= lb and -lc <= c <= lc
-        if self.within_limits:
-            return raw
-        return np.clip(raw, -self.limit, self.limit)
+            self._omega = v[3:].tolist()
+        applied, bound = self._clip(self._raw_list, self._omega)
+        self.within_limits = not bound
+        return raw if not bound else np.array(applied)
 
     def applied(self, omega: list[float]) -> list[float]:
         """The held command limited to the envelope at joint speeds ω (3 floats, rad/s): the torque (3,)."""
@@ -126,7 +118,7 @@ class Actuation:
                 self.clipping = np.zeros(3, dtype=bool)
                 self._clipping_any = False
             return []
-        lo, hi = self.actuators.torque_limits(self._omega) if self.speed_dependent else self._bounds
+        lo, hi = self.actuators.torque_limits(self._omega)
         over = (self.raw > hi) | (self.raw < lo)
         self._clipping_any = True
         self.clips += over
