@@ -174,11 +174,17 @@ def test_a_failing_swap_puts_the_previous_set_back(done, monkeypatch):
     assert _snapshot(done) == before and _leftovers(done.parent) == []
 
 
-def test_the_swap_is_one_exchange_and_the_folder_keeps_the_usual_permissions(done):
+def test_the_swap_is_one_exchange_and_the_folder_keeps_the_usual_permissions(done, monkeypatch):
+    from jumpbot_pin.output import run_folder
+
+    exchanges, real_exchange = [], run_folder._exchange
+    monkeypatch.setattr(run_folder, "_exchange", lambda a, b: exchanges.append((a, b)) or real_exchange(a, b))
+    monkeypatch.setattr(run_folder.os, "rename", lambda *a: pytest.fail("renamed instead of exchanged"))
     old_inode = done.stat().st_ino
     with OutputFolder(done) as folder:
         (folder.path / "summary.json").write_text("{}")
         folder.commit()
+    assert len(exchanges) == 1 and exchanges[0][1] == done
     assert done.stat().st_ino != old_inode and (done.stat().st_mode & 0o777) == 0o777 & ~_umask()
     assert sorted(p.name for p in done.iterdir()) == ["summary.json"]
 
