@@ -21,7 +21,6 @@ up; the robot leaves the ground when Fz stops being positive.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from enum import StrEnum
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +31,7 @@ from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_des
 from ..errors import DescriptionError, InvalidArgumentError
 from ..motors import GearedMotors, IdealActuators, make_actuators
 from .contact import TipContact, pad_ground_state
+from .phase import Phase
 from .planar_model import PlanarModel
 
 __all__ = [
@@ -50,16 +50,6 @@ __all__ = [
 
 #: Magnitude of gravity, m/s²: Pinocchio's standard gravity, that of every model built from a URDF here.
 GRAVITY = float(np.linalg.norm(pin.Model().gravity.linear))
-
-
-class Phase(StrEnum):
-    """Which model describes the robot: ``GROUND`` (4 DOF, tip pinned) or ``AIR`` (6 DOF).
-
-    A :class:`str` enum: ``Phase.GROUND == "ground"``, the value saved in logs.
-    """
-
-    GROUND = "ground"
-    AIR = "air"
 
 
 #: Coordinates of the air model, q1..q6.

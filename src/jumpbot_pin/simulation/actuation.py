@@ -107,6 +107,15 @@ class Actuation:
         self.ground_tau[1:] = tau
         self.air_tau[3:] = tau
 
+    def snapshot(self) -> tuple:
+        """The held command, to :meth:`restore` later (the left limit of a row at a switch)."""
+        return (self.tau, self.raw, self._raw_list, self._omega, self.within_limits)
+
+    def restore(self, snapshot: tuple) -> None:
+        """Hold again the command of a :meth:`snapshot`."""
+        tau, self.raw, self._raw_list, self._omega, self.within_limits = snapshot
+        self.hold(tau)
+
     def update(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> None:
         """Ask the controller and hold its (clipped) torque: one sample of the zero-order hold."""
         self.hold(self.command(t, phase, q, v))

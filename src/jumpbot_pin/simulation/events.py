@@ -12,11 +12,19 @@ is the same).
     liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate]           N, N, m (the tip)
     touchdown     TouchdownDetails    x, tip_velocity [vx, vz], impulse [Px, Pz],     m, m/s, N s, J
                                       energy_loss [, forced]
-    heel_contact  ContactDetails      point, x, phase [, at_sample]                   x of the point, m
+    heel_strike   ImpactDetails       point, x, velocity [vx, vz], impulse [Px, Pz],  m, m/s, N s, J
+                                      energy_loss
+    tip_lift      ContactDetails      point, x, phase [, at_sample]                   x of the point, m
+    heel_lift     ContactDetails      point, x, phase [, at_sample]
+    stick         ContactDetails      point, x, phase [, at_sample]
+    heel_contact  ContactDetails      point, x, phase [, at_sample]  (files before 0.3: the heel touched)
     fall          ContactDetails      point, x, phase [, at_sample]
     joint_limit   JointLimitDetails   joint, bound ("lower"/"upper"), limit, value    m or rad
                                       [, at_sample]
-    slip          SlipDetails         Fx, Fz, ratio = |Fx|/Fz, mu [, at_sample]       N, N, -, -
+    joint_stop    StopDetails         joint, bound, limit, velocity, impulse,         rad, rad/s, N m s, J
+                                      energy_loss
+    stop_release  JointLimitDetails   joint, bound, limit, value [, at_sample]
+    slip          SlipDetails         Fx, Fz, ratio = |Fx|/Fz, mu, point [, at_sample] N, N, -, -
     torque_limit  TorqueLimitDetails  joint, requested, limit                         N m
     end           EndDetails          reason ("t_final" or the kind that stopped the run)
 """
@@ -38,7 +46,9 @@ __all__ = [
     "EventDetails",
     "EventKind",
     "GuardDetails",
+    "ImpactDetails",
     "JointLimitDetails",
+    "StopDetails",
     "LiftoffDetails",
     "SlipDetails",
     "TorqueLimitDetails",
@@ -53,6 +63,12 @@ class EventKind(StrEnum):
     LIFTOFF = "liftoff"
     TOUCHDOWN = "touchdown"
     SLIP = "slip"
+    STICK = "stick"
+    HEEL_STRIKE = "heel_strike"
+    TIP_LIFT = "tip_lift"
+    HEEL_LIFT = "heel_lift"
+    JOINT_STOP = "joint_stop"
+    STOP_RELEASE = "stop_release"
     HEEL_CONTACT = "heel_contact"
     FALL = "fall"
     JOINT_LIMIT = "joint_limit"
@@ -156,8 +172,38 @@ class TouchdownDetails(EventDetails):
 
 
 @details
+class ImpactDetails(EventDetails):
+    """A point strikes the floor (the heel: "heel_strike").
+
+    The point, its x m and velocity (vx, vz) m/s just before, the impulse of the floor on it (Px, Pz) N s and
+    the kinetic energy the whole impact lost, J.
+    """
+
+    point: str
+    x: float
+    velocity: tuple[float, float]
+    impulse: tuple[float, float]
+    energy_loss: float
+
+
+@details
+class StopDetails(EventDetails):
+    """A joint strikes its hard stop: the joint, its bound ("lower"/"upper") and limit (rad), its velocity
+    just before (rad/s), the stop's impulse (N m s) and the kinetic energy the whole impact lost (J).
+    """
+
+    joint: str
+    bound: str
+    limit: float
+    velocity: float
+    impulse: float
+    energy_loss: float
+
+
+@details
 class ContactDetails(GuardDetails):
-    """A named point reaches the floor ("heel_contact" for the heel, "fall" for the others).
+    """A contact changes without an impact ("tip_lift", "heel_lift", "stick"), or a named point other
+    than the foot's reaches the floor ("fall"; files before 0.3 also have "heel_contact").
 
     The point's name, its x (m) and the phase it happened in.
     """
@@ -192,6 +238,7 @@ class SlipDetails(GuardDetails):
     Fz: float
     ratio: float
     mu: float
+    point: str = "tip"
 
 
 @details
@@ -217,6 +264,12 @@ _DETAILS: dict[EventKind, type[EventDetails]] = {
     EventKind.LIFTOFF: LiftoffDetails,
     EventKind.TOUCHDOWN: TouchdownDetails,
     EventKind.SLIP: SlipDetails,
+    EventKind.STICK: ContactDetails,
+    EventKind.HEEL_STRIKE: ImpactDetails,
+    EventKind.TIP_LIFT: ContactDetails,
+    EventKind.HEEL_LIFT: ContactDetails,
+    EventKind.JOINT_STOP: StopDetails,
+    EventKind.STOP_RELEASE: JointLimitDetails,
     EventKind.HEEL_CONTACT: ContactDetails,
     EventKind.FALL: ContactDetails,
     EventKind.JOINT_LIMIT: JointLimitDetails,

@@ -4,7 +4,9 @@ For a step t₀ → t₀ + h with dense output y(θ) (θ ∈ [0, 1], 4th order) 
 step end, θ_i is the root of θ ↦ g_i(t₀ + θh, y(θ)) (``brentq``, xtol = rtol = 1e-15); θ_i = 0 when g_i is
 already ≤ 0 at the step start, and θ_i = 1 when the dense output stays above zero (the guard is ≤ 0 only
 at the step end) or the guard's family says the onset belongs to the step end. The event is the earliest
-θ; every guard within ``SAME_TIME`` of it fires with it.
+θ; every guard within ``SAME_TIME`` of it fires with it. A guard ≤ 0 at the step start (latched: a point
+that has just left the floor) that rises above zero within the step and comes back is located where it comes
+back (the first positive point of a scan of the dense output brackets the root).
 """
 
 from __future__ import annotations
@@ -38,11 +40,45 @@ def locate(
             roots.append((1.0, i))
             continue
         if value(0.0, i) <= 0.0:
-            theta = 0.0
+            theta = _after_excursion(value, i)
         elif value(1.0, i) > 0.0:  # the dense output stays above: take the step end, where the guard is ≤ 0
             theta = 1.0
         else:
-            theta = brentq(value, 0.0, 1.0, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
+            theta = _right_of_jump(
+                value, i, brentq(value, 0.0, 1.0, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
+            )
         roots.append((theta, i))
     first = min(theta for theta, _ in roots)
     return first, [i for theta, i in roots if (theta - first) * h <= SAME_TIME]
+
+
+#: points of the dense output scanned for a latched guard's excursion above zero: geometric near the start
+#: (a point leaving with a tiny speed comes back within nanoseconds), then uniform
+SCAN = np.unique(np.concatenate((2.0 ** np.arange(-40.0, -5.0), np.linspace(0.0, 1.0, 33)[1:])))
+
+
+def _after_excursion(value, i: int) -> float:
+    """θ of a latched guard (≤ 0 at the step start) that went above zero and came back within the step.
+
+    A point released on the floor with no speed may rise for a moment and strike again in the same step:
+    the event is where it comes back down, after its first positive value on the scan; 0 if it never rises.
+    """
+    rising = None
+    for theta in SCAN:
+        g = value(float(theta), i)
+        if rising is None:
+            if g > 0.0:
+                rising = float(theta)
+        elif g <= 0.0:
+            return brentq(value, rising, float(theta), args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
+    return 0.0
+
+
+def _right_of_jump(value, i: int, theta: float) -> float:
+    """θ itself, or, when the guard jumps there (a controller switching its law at that instant: the value
+    is still > 0), the nearest θ above it where the guard is ≤ 0."""
+    for _ in range(16):
+        if theta >= 1.0 or value(theta, i) <= 0.0:
+            return theta
+        theta = float(np.nextafter(theta, 2.0))
+    return theta

@@ -1,13 +1,12 @@
 """The growing log of a run (rows and events) and the quantities derived from it at the end.
 
-Rows are (t, phase, q (6,), v (6,), τ (3,)) in air coordinates; τ is the torque applied from that instant
+Rows are (t, phase, q (6,), v (6,), τ (3,), contact forces (4,)) in air coordinates; τ is the torque applied from that instant
 on. At the end every row gets, from the model alone (no integration state):
 
-    ground  q̈ = ABA₄(q, q̇, τ) padded to the air model; centroidal momentum h = (p, L) and ḣ at (q, q̇, q̈);
-            GRF F = ṗ − M g_vec (Newton), i.e. (ṗx, ṗz + M g);
-            ZMP x = x_COG − (z_COG ṗx / M − L̇ / M) / (ṗz / M + g),   L̇ counter-clockwise (about −y)
-    air     GRF = 0, ZMP = NaN
-    both    COG (x, z) and its velocity p / M; energy = ½ q̇ᵀ H q̇ + M g z_COG (H with the rotors' armature)
+    contact the floor's forces on the tip and the heel, logged with each row by its phase (the ground phase:
+            RNEA; the other contact phases: the mode's constraint forces); GRF = their sum;
+            ZMP x = (x_tip Fz_tip + x_heel Fz_heel) / (Fz_tip + Fz_heel) (NaN in the air or unloaded)
+    every   COG (x, z) and its velocity p / M; energy = ½ q̇ᵀ H q̇ + M g z_COG (H with the rotors' armature)
 """
 
 from __future__ import annotations
@@ -17,6 +16,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.foot_contact import FloorContacts
 from ..dynamics.jumpbot import Jumpbot, Phase
 from .actuation import Actuation
 from .events import Event, EventDetails, EventKind
@@ -43,11 +43,16 @@ class Log:
         self.q: list[np.ndarray] = []
         self.v: list[np.ndarray] = []
         self.tau: list[np.ndarray] = []
+        self.contact: list[np.ndarray] = []
         self.events: list[Event] = []
 
-    def row(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> None:
-        """Add a row; q, v (6,) are kept as given (pass arrays nobody changes later)."""
+    def row(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray, forces=None) -> None:
+        """Add a row; q, v (6,) are kept as given (pass arrays nobody changes later).
+
+        ``forces``: (tip (2,), heel (2,), …) the floor's forces on the tip and the heel there, N (None: 0).
+        """
         self.t.append(t)
+        self.contact.append(np.zeros(4) if forces is None else np.concatenate((forces[0], forces[1])))
         self.phase.append(phase)
         self.q.append(q)
         self.v.append(v)
@@ -76,7 +81,8 @@ class Log:
         q = np.array(self.q).reshape(n, 6)
         v = np.array(self.v).reshape(n, 6)
         tau = np.array(self.tau).reshape(n, 3)
-        phase = np.array(self.phase, dtype="U6")
+        phase = np.array(self.phase, dtype="U10")
+        contact = np.array(self.contact).reshape(n, 4)
         return SimulationResult(
             t=np.array(self.t),
             phase=phase,
@@ -86,7 +92,8 @@ class Log:
             events=self.events,
             torque_clips=self.actuation.clips.copy(),
             settings=settings,
-            **derived_quantities(robot, phase, q, v, tau, check),
+            heel_force=contact[:, 2:],
+            **derived_quantities(robot, phase, q, v, contact, check),
         )
 
 
@@ -95,50 +102,41 @@ def derived_quantities(
     phase: np.ndarray,
     q: np.ndarray,
     v: np.ndarray,
-    tau: np.ndarray,
+    contact: np.ndarray,
     check: Callable[[], object] | None = None,
 ) -> dict[str, np.ndarray]:
     """GRF (N, 2), COG (N, 2), its velocity (N, 2), ZMP x (N,) and energy (N,) of logged rows.
 
     Args:
-        robot: the robot (a data of its own is created for each model).
-        phase: (N,) "ground" or "air".
+        robot: the robot (a data of its own is created).
+        phase: (N,) the rows' phases.
         q: (N, 6) air coordinates.
         v: (N, 6) their rates.
-        tau: (N, 3) torques, N m.
+        contact: (N, 4) the floor's forces (Fx, Fz) on the tip, then on the heel, N.
         check: called every :data:`CHECK_EVERY_ROWS` rows when given (it may raise to stop the work).
     """
     n = len(phase)
-    grf = np.zeros((n, 2))
+    grf = contact[:, :2] + contact[:, 2:]
     com = np.empty((n, 2))
     com_velocity = np.empty((n, 2))
     zmp = np.full(n, np.nan)
     energy = np.empty(n)
-    ma, mg = robot.air.model, robot.ground.model
-    da, dg = ma.createData(), mg.createData()
+    ma = robot.air.model
+    da = ma.createData()
     mass, g0 = robot.mass, robot.gravity
     armature = np.asarray(ma.armature)
-    tau_ground = np.zeros(4)
-    a6 = np.zeros(6)
+    floor = FloorContacts(ma, 0.0)
     for i in range(n):
         if check is not None and i % CHECK_EVERY_ROWS == 0:
             check()
         qi, vi = q[i], v[i]
-        if phase[i] == "ground":
-            tau_ground[1:] = tau[i]
-            a6[2:] = pin.aba(mg, dg, qi[2:], vi[2:], tau_ground)
-            pin.computeCentroidalMomentumTimeVariation(ma, da, qi, vi, a6)
-            c = da.com[0]
-            p = da.hg.linear
-            dp = da.dhg.linear
-            grf[i, 0] = dp[0]
-            grf[i, 1] = dp[2] + mass * g0
-            ldot = -float(da.dhg.angular[1])  # counter-clockwise seen from the right side (about −y)
-            zmp[i] = c[0] - (c[2] * dp[0] / mass - ldot / mass) / (dp[2] / mass + g0)
-        else:
-            pin.computeCentroidalMomentum(ma, da, qi, vi)
-            c = da.com[0]
-            p = da.hg.linear
+        pin.computeCentroidalMomentum(ma, da, qi, vi)
+        c = da.com[0]
+        p = da.hg.linear
+        load = grf[i, 1]
+        if phase[i] != "air" and load > 0.0:
+            x_heel = qi[0] + floor.heel_offset(qi[2])[0]
+            zmp[i] = (qi[0] * contact[i, 1] + x_heel * contact[i, 3]) / load
         com[i, 0], com[i, 1] = c[0], c[2]
         com_velocity[i, 0], com_velocity[i, 1] = p[0] / mass, p[2] / mass
         rotors = 0.5 * float(armature @ (vi * vi))  # the rotors through their gears (model.armature)

@@ -63,9 +63,15 @@ def enveloped_rhs(model: pin.Model, data: pin.Data, actuation: Actuation):
 
 
 class HybridPhase:
-    """What both phases share: the guard vector of their families, its latches, entry and location."""
+    """What every phase shares: the guard vector of their families, its latches, entry and location.
+
+    ``mode`` is the phase's :class:`~jumpbot_pin.dynamics.foot_contact.ContactMode` (set by its phase set);
+    ``projects``: :meth:`project` must be applied after each step.
+    """
 
     phase: Phase
+    mode = None
+    projects = False
 
     def __init__(
         self, model: pin.Model, tau: np.ndarray, actuation: Actuation, sampled: bool, rtol: float, atol: float
@@ -97,6 +103,13 @@ class HybridPhase:
     def air_q(self, y: np.ndarray) -> np.ndarray:
         """Air configuration (6,) of the phase state y: a view or a buffer, valid until the next call."""
         raise NotImplementedError
+
+    def project(self, y: np.ndarray) -> None:
+        """Put y back on the phase's constraints, in place (only when ``projects``)."""
+
+    def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
+        """(tip (2,), heel (2,), stop forces (k,)): the floor's forces on the points and the stops', N (N m)."""
+        return np.zeros(2), np.zeros(2), np.zeros(0)
 
     def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh air coordinates (q (6,), v (6,)) of the phase state y."""
@@ -213,6 +226,7 @@ class GroundPhase(HybridPhase):
         self.air_model = robot.air.model
         self.air_data = self.air_model.createData()
         self.air_tau = actuation.air_tau
+        self.contact = robot.contact()
         self.pivot = np.zeros(2)
         self._q = np.zeros(6)  # air configuration buffer, the pivot in [0:2]
 
@@ -236,17 +250,12 @@ class GroundPhase(HybridPhase):
         q[2:] = y[:4]
         return q
 
-    def tip_lift(self, y: np.ndarray) -> float:
-        """Vertical acceleration of the foot tip of the ground state y (8,) if released (air ABA), m/s².
-
-        Under the torque the plant applies at this state (for geared motors: limited at its joint speeds).
-        """
-        q, v = pad_ground_state(y[:4], y[4:], self.pivot)
-        tau = self.air_tau
-        if self.actuation.speed_dependent:
-            tau = np.zeros(6)
-            tau[3:] = self.actuation.applied(y[5:].tolist())
-        return float(pin.aba(self.air_model, self.air_data, q, v, tau)[1])
+    def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
+        """(tip (Fx, Fz), heel (0, 0), no stop forces) at the ground state y moving with ẏ = dy, N."""
+        if dy is None:
+            dy = self.rhs_held(t, y)
+        fx, fz = self.contact.reaction(y[:4], y[4:], dy[4:])
+        return np.array([fx, fz]), np.zeros(2), np.zeros(0)
 
 
 class AirPhase(HybridPhase):

@@ -50,16 +50,17 @@ class SimulationResult:
 
     Attributes:
         t: (N,) time, s, non-decreasing.
-        phase: (N,) "ground" or "air".
+        phase: (N,) a :class:`~jumpbot_pin.dynamics.phase.Phase` value ("ground", "air", "flat", "heel", …).
         q: (N, 6) air coordinates (q1 tip x, q2 tip z, m; q3 … q6, rad); on the ground q1, q2: the tip.
         v: (N, 6) their rates (m/s, rad/s); v1 = v2 = 0 on the ground.
         tau: (N, 3) motor torques applied from that instant on (after clipping), N m.
-        grf: (N, 2) force of the floor on the foot tip (Fx, Fz), N; zeros in the air.
+        grf: (N, 2) total force of the floor on the foot (tip and heel) (Fx, Fz), N; zeros in the air.
+        heel_force: (N, 2) the part of it on the heel, N (the tip's: grf − heel_force); with the foot flat
+            the split of Fx is in proportion to the normal forces (only the sum is determined).
         com: (N, 2) COG (x, z), m.
         com_velocity: (N, 2) COG velocity, m/s.
-        zmp: (N,) x of the zero moment point on the floor, m,
-            x_zmp = x_COG − (z_COG ẍ_COG − L̇_COG / M) / (z̈_COG + g)   (L_COG counter-clockwise);
-            NaN in the air.
+        zmp: (N,) x of the zero moment point on the floor, m: the centre of the normal forces,
+            (x_tip Fz_tip + x_heel Fz_heel) / (Fz_tip + Fz_heel); NaN in the air (or with no load).
         energy: (N,) kinetic + potential energy, J.
         events: list of :class:`Event`, in time order, ending with an "end" event.
         torque_clips: (3,) how many times each motor's command was clipped to ± ``torque_limit``
@@ -82,10 +83,26 @@ class SimulationResult:
     torque_clips: np.ndarray = field(default_factory=lambda: np.zeros(3, dtype=np.int64))
     settings: dict = field(default_factory=dict)
     run_id: str | None = None
+    heel_force: np.ndarray | None = None
 
-    _ARRAYS = ("t", "phase", "q", "v", "tau", "grf", "com", "com_velocity", "zmp", "energy", "torque_clips")
+    _ARRAYS = (
+        "t",
+        "phase",
+        "q",
+        "v",
+        "tau",
+        "grf",
+        "com",
+        "com_velocity",
+        "zmp",
+        "energy",
+        "torque_clips",
+        "heel_force",
+    )
 
     def __post_init__(self) -> None:
+        if self.heel_force is None:
+            object.__setattr__(self, "heel_force", np.zeros_like(np.asarray(self.grf, dtype=float)))
         for name in self._ARRAYS:
             array = np.array(getattr(self, name))  # a private copy: the caller's arrays stay writable
             array.setflags(write=False)

@@ -56,7 +56,9 @@ MAX_JSON_DEPTH = 32
 
 #: the members of a file in reading order, with their shapes after the row count N = len(t), or whole
 _MEMBERS = {"t": None, "phase": (), "q": (6,), "v": (6,), "tau": (3,), "grf": (2,), "com": (2,)}
-_MEMBERS |= {"com_velocity": (2,), "zmp": (), "energy": (), "torque_clips": (3,), "_meta": ()}
+_MEMBERS |= {"com_velocity": (2,), "zmp": (), "energy": (), "torque_clips": (3,), "heel_force": (2,)}
+_MEMBERS |= {"_meta": ()}
+_OPTIONAL = frozenset({"heel_force"})  # files before 0.3 have none (the heel never carried load)
 _WHOLE = ("t", "torque_clips", "_meta")  # t: any (N,)
 _KINDS = {"phase": "U", "torque_clips": "iu", "_meta": "U"}  # the dtype kinds; the others: float64
 _META_KEYS = frozenset({"format", "events", "settings", "run_id"})
@@ -84,6 +86,8 @@ def _read_members(path: Path) -> dict[str, np.ndarray]:
                 infos = _check_directory(path, archive)
                 arrays: dict[str, np.ndarray] = {}
                 for member in _MEMBERS:  # t first: its length N gives the others' shapes
+                    if member in _OPTIONAL and member not in infos:
+                        continue
                     shape = _MEMBERS[member] if member in _WHOLE else (len(arrays["t"]), *_MEMBERS[member])
                     arrays[member] = _read_member(path, archive.open(infos[member]), infos[member], shape)
     except ResultFileError:
@@ -124,7 +128,7 @@ def _check_directory(path: Path, archive: zipfile.ZipFile) -> dict[str, zipfile.
         if problem:
             raise ResultFileError(path, name, problem)
         infos[name] = info
-    for name in (name for name in _MEMBERS if name not in infos):
+    for name in (name for name in _MEMBERS if name not in infos and name not in _OPTIONAL):
         raise ResultFileError(path, name, "missing")
     if (total := sum(info.file_size for info in infos.values())) > MAX_RESULT_BYTES:
         problem = f"its members take {total} bytes once inflated, above MAX_RESULT_BYTES = {MAX_RESULT_BYTES}"

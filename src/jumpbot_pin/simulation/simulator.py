@@ -3,11 +3,16 @@
     pieces                                   module
     settings of a run                        settings.py      SimulationSettings
     controller → clipped, held torque        actuation.py     Actuation (zero-order hold, clip counts)
-    continuous dynamics per phase            phases.py        GroundPhase (4-DOF ABA, tip pinned),
+    continuous dynamics per phase            phases.py        GroundPhase (4-DOF ABA, tip hinge),
                                                               AirPhase (6-DOF ABA)
-    guards (name, function, direction,       guards.py,       PointHeights, JointLimits (both phases),
-      reset map), in families                guard_families   TipForces (ground), TipHeight (air)
-    reset maps                               resets.py        LiftOff, PlasticImpact (Eq. 2)
+                                             contact_phase.py ContactPhase (any other contact mode:
+                                                              heel, flat foot, sliding, joint stops)
+    guards (name, function, direction,       guards.py,       ContactGuards (contacts and stops, every
+      reset map), in families                contact_phase,   phase), PointHeights (falls), JointLimits
+                                             guard_families   (coordinates without stops)
+    the contact switch (the reset map):      contact_switch   ContactSwitch, PhaseSet
+      impacts (Eq. 2), Signorini–Coulomb
+      mode choice, controller re-asked
     event location                           location.py      Brent on the dense output
     log and derived quantities               log.py           Log, derived_quantities
     the loop that binds them                 here             HybridSimulator, simulate
@@ -20,11 +25,13 @@ there is recomputed by one Runge–Kutta step from the step's start (5th order, 
 guards that fire then are handled in guard-vector order: log-only guards log their event (and one row),
 a guard with a reset map switches the phase (its events and rows logged by the reset), and the new phase
 begins with its families' entry rules. With a sampled controller the torque changes at the samples, so the
-torque-dependent guards (Fz, the friction margin) are checked again right after each sample (their events
-then have ``at_sample``). "torque_limit" is logged when a motor's command starts being clipped.
+torque-dependent guards (the contact forces, the friction margins) are checked again right after each
+sample (their events then have ``at_sample``); at every contact switch the controller is asked again.
+After each accepted step a contact phase puts its state back on its constraints. "torque_limit" is logged
+when a motor's command starts being clipped.
 
-Adding a phase or a contact point means adding a phase object or a guard to a family in
-:func:`robot_phases`; the loop does not change.
+Adding a log-only guard means adding a family to the phases of :func:`robot_phases`; a new contact mode
+is a new :class:`~jumpbot_pin.dynamics.foot_contact.ContactMode`; the loop does not change.
 """
 
 from __future__ import annotations
@@ -36,16 +43,15 @@ import numpy as np
 
 from ..checks import as_vector
 from ..control.protocol import Controller, reset_controller
-from ..dynamics.jumpbot import Jumpbot, Phase
+from ..dynamics.jumpbot import Jumpbot
 from ..errors import InvalidArgumentError, SimulationError
 from .actuation import Actuation
+from .contact_switch import PhaseSet
 from .events import EndDetails, EventKind
-from .guard_families import JointLimits, PointHeights, TipForces, TipHeight
 from .guards import Guard
 from .location import SAME_TIME, locate
 from .log import Log
-from .phases import AirPhase, GroundPhase, HybridPhase
-from .resets import LiftOff, PlasticImpact
+from .phases import HybridPhase
 from .result import SimulationResult
 from .settings import SimulationSettings, WorkBudget, check_start
 
@@ -68,20 +74,11 @@ class _Stop(Exception):
         self.time = time
 
 
-def robot_phases(
-    robot: Jumpbot, actuation: Actuation, settings: SimulationSettings
-) -> dict[Phase, HybridPhase]:
-    """The jumping robot's two phases, each watching its guard families (the one place that binds them)."""
-    ground = GroundPhase(robot, actuation, settings.sampled, settings.rtol, settings.atol)
-    air = AirPhase(robot, actuation, settings.sampled, settings.rtol, settings.atol)
-    heights, limits = PointHeights(robot), JointLimits(robot)
-    liftoff = LiftOff(ground, robot.contact())
-    forces = TipForces(
-        robot.contact(), ground, settings.friction_coefficient, settings.slip_min_load, liftoff
+def robot_phases(robot: Jumpbot, actuation: Actuation, settings: SimulationSettings) -> PhaseSet:
+    """The run's phases, by contact mode, each watching its guard families (the one place that binds them)."""
+    return PhaseSet(
+        robot, actuation, settings.sampled, settings.rtol, settings.atol, settings.friction_coefficient
     )
-    ground.watch((heights, limits, forces))
-    air.watch((TipHeight(PlasticImpact(robot, ground, robot.contact())), heights, limits))
-    return {Phase.GROUND: ground, Phase.AIR: air}
 
 
 class HybridSimulator:
@@ -123,12 +120,12 @@ class HybridSimulator:
         y = phase.state_of(q0, v0)
         reset_controller(self.controller, 0.0, phase.phase, q0.copy(), v0.copy())
         self.phase = phase
-        if self.sampled:
-            self.actuation.update(0.0, phase.phase, *phase.air_state(y))
-        else:
-            phase.stepper.rhs(0.0, y)
+        self.actuation.update(0.0, phase.phase, *phase.air_state(y))
+        phase, y = self.phases.switch.start(0.0, phase, *phase.air_state(y), self.log)
+        self.phase = phase
         try:
             if not self.sampled:
+                phase.stepper.rhs(0.0, y)
                 self.account_clips(0.0, y)
             y = self.enter(0.0, phase, y)  # (it follows itself: its latches are all clear)
             while True:
@@ -162,17 +159,24 @@ class HybridSimulator:
         q, v = phase.air_state(y)
         q.flags.writeable = False
         v.flags.writeable = False
+        actuation = self.actuation
+        before = actuation.snapshot()
         if n > 0:
-            self.actuation.update(t, phase.phase, q, v)
-        self.log.row(t, phase.phase, q, v)
-        self.account_clips(t, y)
+            actuation.update(t, phase.phase, q, v)
         self.k1 = None
         if phase.sample_checks:
             k1 = phase.stepper.rhs(t, y)
             onsets = phase.after_sample(y, k1)
-            if onsets:
+            if onsets:  # the new torque switches the contacts: the row is the left limit (the old torque)
+                after = actuation.snapshot()
+                actuation.restore(before)
+                self.log.row(t, phase.phase, q, v, phase.contact_forces(t, y))
+                actuation.restore(after)
+                self.account_clips(t, y)
                 return self.fire(t, y, k1, onsets, at_sample=True)
             self.k1 = k1
+        self.log.row(t, phase.phase, q, v, phase.contact_forces(t, y, self.k1))
+        self.account_clips(t, y)
         return y
 
     def advance(self, t: float, y: np.ndarray, h: float, t_stop: float) -> tuple[float, np.ndarray, float]:
@@ -200,8 +204,10 @@ class HybridSimulator:
         h_next = stepper.new_step_size(hs, err, after_reject=False)
         h = max(h, h_next) if t1 == t_stop else h_next
         k7 = stepper.k[6].copy()
-        # guards that fire at the step end: unlatched values ≤ 0; latches of positive values renewed
         phase = self.phase
+        if phase.projects:
+            phase.project(y1)
+        # guards that fire at the step end: unlatched values ≤ 0; latches of positive values renewed
         values = phase.guard_values(y1, k7)
         bad = values <= 0.0
         active = phase.active
@@ -286,7 +292,7 @@ class HybridSimulator:
         transition = guard.reset(t, y, dy, self.log, at_sample=at_sample, latched=latched, final=final)
         if stop is None:
             stop = next((e.kind for e in self.log.events[logged:] if e.kind in self.stop_on), None)
-        target = self.phases[transition.phase]
+        target = transition.target if transition.target is not None else self.phases[transition.phase]
         if stop is not None:
             self.phase = target
             raise _Stop(stop, t)
@@ -318,7 +324,7 @@ class HybridSimulator:
 
     def log_state(self, t: float, phase: HybridPhase, y: np.ndarray) -> None:
         """A row of the phase state y."""
-        self.log.row(t, phase.phase, *phase.air_state(y))
+        self.log.row(t, phase.phase, *phase.air_state(y), phase.contact_forces(t, y))
 
 
 def simulate(

@@ -1,0 +1,454 @@
+"""The floor's two contact points (foot tip, heel) and the joints' hard stops: modes, forces and impacts.
+
+Everything is written in the air model's coordinates q = (q1 … q6). The foot's pose in the plane is
+(q1, q2, q3): the tip at (q1, q2), the foot turned by q3. The heel is fixed to the foot:
+
+    p_heel = (q1, q2) + r(q3),   r(q3) = R(q3) r0,   R(θ) = [[cos θ, −sin θ], [sin θ, cos θ]]  (x, z)
+
+with r0 the heel seen from the tip at q3 = 0 (from the URDF). Its velocity rows and drift, exactly:
+
+    J_heel = [[1, 0, −r_z, 0, 0, 0], [0, 1, r_x, 0, 0, 0]],   γ_heel = J̇ q̇ = −r q̇3²
+    J_tip  = [[1, 0, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0]],         γ_tip = 0
+    a stop on coordinate k:  e_k,  γ = 0
+
+**Contact modes.** Each point is ``off``, ``stick`` (both rows held), or sliding (``slide_forward``: slipping
+towards +x; ``slide_back``): its normal row is held and its tangential force is on the friction cone's edge,
+F_x = −μ s F_z (s = ±1 the slip direction). A mode also lists the engaged joint stops. With both points down
+the foot lies flat (r_z = 0): the heel's x row equals the tip's, so "both stick" holds the three independent
+rows tip x, tip z, heel z — the split of F_x between the points is not determined, and is reported in
+proportion to their normal forces (the cone is checked on the sum). A flat foot slides as one body.
+
+**One solve for forces and impulses.** With M⁻¹ = H⁻¹ (``pin.computeMinverse``), the held rows J (m, 6) and
+their force directions W (m, 6) (W = J for held rows; W = J_z − μ s J_x for a sliding point's normal row),
+
+    λ = −(J M⁻¹ Wᵀ)⁻¹ (J b + c),   result = b + M⁻¹ Wᵀ λ
+
+gives accelerations and forces (b = ABA(q, q̇, τ), the free acceleration; c = γ), or velocities after a
+plastic impact and impulses (b = q̇⁻; c = 0): Eq. (2) with the stacked rows of the mode.
+
+**Signorini and Coulomb.** A mode is *consistent* when: every held normal force (impulse) is ≥ 0; a sticking
+point's |F_x| ≤ μ F_z; a sliding point's tangential acceleration (velocity after an impact) does not oppose
+its slip direction; a point on the floor that is ``off`` does not accelerate (move) into it; an engaged stop
+pushes the joint inwards only; a stop that is free does not let the joint move (accelerate) out of its range.
+(A point already slipping slides the way it moves, whatever its deceleration.)
+:meth:`FloorContacts.select` tries the modes allowed by the state in a fixed order (stick before slide
+before off; stops engaged before free) and returns the first consistent one, or, when none is, the least
+violating (reported with its violation).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import SimulationError
+from .phase import Phase
+
+__all__ = [
+    "FORCE_TOLERANCE",
+    "GAP_TOLERANCE",
+    "VELOCITY_TOLERANCE",
+    "ContactMode",
+    "ContactSolution",
+    "FloorContacts",
+    "PointContact",
+    "Stop",
+]
+
+#: m; a point this close to the floor touches it.
+GAP_TOLERANCE = 1e-9
+#: m/s; a normal or slip speed this small is zero (the point rests or sticks).
+VELOCITY_TOLERANCE = 1e-7
+#: N, N s, m/s², m/s: how far a complementarity condition may be broken by round-off in a consistent mode.
+FORCE_TOLERANCE = 1e-10
+
+POINTS = ("tip", "heel")
+
+
+class PointContact(StrEnum):
+    """The state of one contact point."""
+
+    OFF = "off"
+    STICK = "stick"
+    SLIDE_FORWARD = "slide_forward"
+    SLIDE_BACK = "slide_back"
+
+    @property
+    def down(self) -> bool:
+        """Whether the point is held on the floor."""
+        return self is not PointContact.OFF
+
+    @property
+    def slip_direction(self) -> int:
+        """+1 sliding forward, −1 back, 0 otherwise."""
+        return {PointContact.SLIDE_FORWARD: 1, PointContact.SLIDE_BACK: -1}.get(self, 0)
+
+
+@dataclass(frozen=True, order=True)
+class Stop:
+    """An engaged hard stop: coordinate index k of q (3, 4, 5: ankle, knee, hip) at its ``bound`` (−1 lower, +1 upper)."""
+
+    coordinate: int
+    bound: int
+
+
+@dataclass(frozen=True)
+class ContactMode:
+    """Which constraints act: the tip's and the heel's state and the engaged stops (sorted)."""
+
+    tip: PointContact = PointContact.OFF
+    heel: PointContact = PointContact.OFF
+    stops: tuple[Stop, ...] = ()
+
+    @property
+    def phase(self) -> Phase:
+        """The phase this mode is (the stops do not change it)."""
+        tip, heel = self.tip, self.heel
+        if not tip.down and not heel.down:
+            return Phase.AIR
+        if tip.down and heel.down:
+            return Phase.FLAT if tip is PointContact.STICK else Phase.FLAT_SLIDE
+        if tip.down:
+            return Phase.GROUND if tip is PointContact.STICK else Phase.TIP_SLIDE
+        return Phase.HEEL if heel is PointContact.STICK else Phase.HEEL_SLIDE
+
+    def point(self, name: str) -> PointContact:
+        """The state of point ``name`` ("tip" or "heel")."""
+        return self.tip if name == "tip" else self.heel
+
+    def __str__(self) -> str:
+        stops = "".join(
+            f"+{'lower' if s.bound < 0 else 'upper'} stop q{s.coordinate + 1}" for s in self.stops
+        )
+        return f"tip {self.tip.value}, heel {self.heel.value}{stops}"
+
+
+@dataclass(frozen=True)
+class ContactSolution:
+    """The outcome of one mode's solve.
+
+    Attributes:
+        mode: the mode solved.
+        result: (6,) accelerations (m/s², rad/s²) or, for an impact, velocities after it.
+        tip_force, heel_force: (2,) (F_x, F_z) of the floor on the point, N (impact: N s).
+        stop_forces: generalized force of each engaged stop (its order in ``mode.stops``), N m (N m s).
+        violation: the largest amount by which a complementarity condition is broken (0: consistent).
+    """
+
+    mode: ContactMode
+    result: np.ndarray
+    tip_force: np.ndarray
+    heel_force: np.ndarray
+    stop_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    violation: float = 0.0
+
+    @property
+    def consistent(self) -> bool:
+        """The mode obeys Signorini and Coulomb here (to round-off)."""
+        return self.violation <= FORCE_TOLERANCE
+
+
+class FloorContacts:
+    """The tip and heel contacts and the joint stops of the robot's air model (data of its own).
+
+    Args:
+        air_model: the 6-DOF ``pin.Model`` (tip at (q1, q2), foot angle q3).
+        friction_coefficient: μ ≥ 0 of the floor.
+        stop_coordinates: indices of q with hard stops at their URDF limits (default ankle, knee, hip).
+    """
+
+    def __init__(self, air_model: pin.Model, friction_coefficient: float, stop_coordinates=(3, 4, 5)) -> None:
+        self.model = air_model
+        self.data = air_model.createData()
+        self.mu = float(friction_coefficient)
+        self.stop_coordinates = tuple(int(k) for k in stop_coordinates)
+        self.lower = np.array(air_model.lowerPositionLimit)
+        self.upper = np.array(air_model.upperPositionLimit)
+        heel = air_model.frames[air_model.getFrameId("heel")]
+        tip = air_model.frames[air_model.getFrameId("foot_tip")]
+        q = pin.neutral(air_model)
+        pin.framesForwardKinematics(air_model, self.data, q)
+        offset = (
+            self.data.oMf[air_model.getFrameId("heel")].translation
+            - self.data.oMf[air_model.getFrameId("foot_tip")].translation
+        )
+        if heel.parentJoint != tip.parentJoint:
+            raise SimulationError("the heel and the foot tip must both be fixed to the foot", 0.0)
+        #: (2,) the heel from the tip at q3 = 0, (x, z), m
+        self.r0 = np.array([offset[0], offset[2]])
+        #: the foot angle at which the heel is level with the tip (the foot flat), rad
+        self.flat_angle = math.atan2(-self.r0[1], self.r0[0]) + math.pi
+        if self.flat_angle > math.pi:
+            self.flat_angle -= 2.0 * math.pi
+
+    # -- geometry ---------------------------------------------------------------------------------
+    def heel_offset(self, q3: float) -> np.ndarray:
+        """r(q3) (2,): the heel from the tip, m."""
+        c, s = math.cos(q3), math.sin(q3)
+        x0, z0 = self.r0
+        return np.array([c * x0 - s * z0, s * x0 + c * z0])
+
+    def heel(self, q: np.ndarray) -> np.ndarray:
+        """World (x, z) of the heel, (2,), m."""
+        return q[:2] + self.heel_offset(q[2])
+
+    def heel_velocity(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """World (ẋ, ż) of the heel, (2,), m/s."""
+        rx, rz = self.heel_offset(q[2])
+        return np.array([v[0] - rz * v[2], v[1] + rx * v[2]])
+
+    def point_state(self, name: str, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(position (2,), velocity (2,)) of point ``name``."""
+        if name == "tip":
+            return q[:2].copy(), v[:2].copy()
+        return self.heel(q), self.heel_velocity(q, v)
+
+    def rows(self, name: str, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(J (2, 6), γ (2,)): the point's x and z velocity rows and their drift J̇ q̇."""
+        jac = np.zeros((2, 6))
+        jac[0, 0] = jac[1, 1] = 1.0
+        if name == "tip":
+            return jac, np.zeros(2)
+        rx, rz = self.heel_offset(q[2])
+        jac[0, 2], jac[1, 2] = -rz, rx
+        return jac, np.array([-rx, -rz]) * v[2] ** 2
+
+    # -- one mode ---------------------------------------------------------------------------------
+    def _system(self, mode: ContactMode, q, v, impact: bool):
+        """Held rows J, force directions W, drifts c and how λ maps to forces."""
+        J, W, c, layout = [], [], [], []
+        mu = self.mu
+        both = mode.tip.down and mode.heel.down
+        for name in POINTS:
+            state = mode.point(name)
+            if not state.down:
+                continue
+            jac, drift = self.rows(name, q, v)
+            if impact:
+                drift = np.zeros(2)
+            if state is PointContact.STICK:
+                if not (both and name == "heel"):  # flat: the heel's x row is the tip's
+                    J.append(jac[0]), W.append(jac[0]), c.append(drift[0]), layout.append((name, "x"))
+                J.append(jac[1]), W.append(jac[1]), c.append(drift[1]), layout.append((name, "z"))
+            else:
+                s = state.slip_direction
+                J.append(jac[1]), W.append(jac[1] - mu * s * jac[0]), c.append(drift[1])
+                layout.append((name, "z"))
+        for stop in mode.stops:
+            row = np.zeros(6)
+            row[stop.coordinate] = 1.0
+            J.append(row), W.append(row), c.append(0.0), layout.append(("stop", stop))
+        return np.array(J).reshape(-1, 6), np.array(W).reshape(-1, 6), np.array(c), layout
+
+    def forces(
+        self,
+        mode: ContactMode,
+        q: np.ndarray,
+        v: np.ndarray,
+        base: np.ndarray,
+        minv: np.ndarray,
+        *,
+        impact: bool,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(result (6,), tip (2,), heel (2,), stop forces (k,)) of ``mode`` (no consistency check).
+
+        ``impact=False``: accelerations and forces, base = ABA(q, q̇, τ); ``impact=True``: velocities after a
+        plastic impact and impulses, base = q̇⁻.
+
+        Raises:
+            SimulationError: the mode's rows are dependent (a singular J M⁻¹ Wᵀ).
+        """
+        J, W, c, layout = self._system(mode, q, v, impact)
+        tip, heel = np.zeros(2), np.zeros(2)
+        stop_forces = np.zeros(len(mode.stops))
+        if not layout:
+            return base.copy(), tip, heel, stop_forces
+        minv_wt = minv @ W.T
+        try:
+            lam = np.linalg.solve(J @ minv_wt, -(J @ base + c))
+        except np.linalg.LinAlgError:
+            raise SimulationError(
+                f"the constraint rows of the contact mode ({mode}) are dependent", 0.0
+            ) from None
+        result = base + minv_wt @ lam
+        k = 0
+        points = {"tip": tip, "heel": heel}
+        for (owner, what), value in zip(layout, lam.tolist(), strict=True):
+            if owner == "stop":
+                stop_forces[k] = value
+                k += 1
+            elif what == "x":
+                points[owner][0] = value
+            else:
+                points[owner][1] = value
+                s = mode.point(owner).slip_direction
+                if s:
+                    points[owner][0] = -self.mu * s * value
+        if mode.tip is PointContact.STICK and mode.heel is PointContact.STICK:
+            total_x, total_z = tip[0], tip[1] + heel[1]
+            share = tip[1] / total_z if total_z > 0.0 else 1.0
+            tip[0], heel[0] = total_x * share, total_x * (1.0 - share)
+        return result, tip, heel, stop_forces
+
+    def solve(
+        self,
+        mode: ContactMode,
+        q: np.ndarray,
+        v: np.ndarray,
+        base: np.ndarray,
+        minv: np.ndarray,
+        *,
+        impact: bool,
+    ) -> ContactSolution:
+        """:meth:`forces` of ``mode`` with its violation of the complementarity conditions."""
+        try:
+            result, tip, heel, stops = self.forces(mode, q, v, base, minv, impact=impact)
+        except SimulationError:
+            zero = np.zeros(2)
+            return ContactSolution(mode, base.copy(), zero, zero.copy(), np.zeros(len(mode.stops)), math.inf)
+        solution = ContactSolution(mode, result, tip, heel, stops)
+        return ContactSolution(mode, result, tip, heel, stops, self._violation(solution, q, v, impact))
+
+    def _violation(self, sol: ContactSolution, q, v, impact: bool) -> float:
+        """max(0, every complementarity condition's breach) for the solution of a mode."""
+        mode, mu = sol.mode, self.mu
+        worst = 0.0
+        both_stick = mode.tip is PointContact.STICK and mode.heel is PointContact.STICK
+        for name, force in (("tip", sol.tip_force), ("heel", sol.heel_force)):
+            state = mode.point(name)
+            if not state.down:
+                continue
+            worst = max(worst, -force[1])
+            if state is PointContact.STICK and not both_stick:
+                worst = max(worst, abs(force[0]) - mu * force[1])
+            elif state.slip_direction and (
+                impact or abs(self.point_state(name, q, v)[1][0]) <= VELOCITY_TOLERANCE
+            ):
+                # starting to slide (or through an impact): the slip must go the way the friction opposes
+                tangential = self._point_rate(name, q, v, sol.result, impact)[0]
+                worst = max(worst, -state.slip_direction * tangential)
+        if both_stick:
+            worst = max(
+                worst, abs(sol.tip_force[0] + sol.heel_force[0]) - mu * (sol.tip_force[1] + sol.heel_force[1])
+            )
+        for name in POINTS:
+            if mode.point(name).down or not self.touching(name, q, v, impact):
+                continue
+            worst = max(worst, -self._point_rate(name, q, v, sol.result, impact)[1])
+        for stop, force in zip(mode.stops, sol.stop_forces, strict=True):
+            worst = max(worst, stop.bound * force)  # a lower stop pushes up (λ ≥ 0), an upper one down
+        engaged = {s.coordinate for s in mode.stops}
+        for k in self.stop_coordinates:
+            if k in engaged:
+                continue
+            for bound in self.stops_at(k, q, v, impact):
+                worst = max(worst, bound * sol.result[k])
+        return worst
+
+    def _point_rate(self, name, q, v, result, impact: bool) -> np.ndarray:
+        """The point's (x, z) velocity after an impact, or its acceleration J q̈ + γ."""
+        jac, drift = self.rows(name, q, v)
+        return jac @ result if impact else jac @ result + drift
+
+    # -- which modes the state allows ---------------------------------------------------------------
+    def touching(self, name: str, q: np.ndarray, v: np.ndarray, impact: bool = False) -> bool:
+        """The point is on the floor (and, outside an impact, not moving off or into it)."""
+        position, velocity = self.point_state(name, q, v)
+        if position[1] > GAP_TOLERANCE:
+            return False
+        return impact or abs(velocity[1]) <= VELOCITY_TOLERANCE
+
+    def stops_at(self, k: int, q: np.ndarray, v: np.ndarray, impact: bool = False) -> list[int]:
+        """The bounds (−1, +1) of coordinate k that q sits on (and, outside an impact, rests at)."""
+        out = []
+        for bound, limit in ((-1, self.lower[k]), (1, self.upper[k])):
+            if abs(q[k] - limit) <= GAP_TOLERANCE and (impact or abs(v[k]) <= VELOCITY_TOLERANCE):
+                out.append(bound)
+        return out
+
+    def candidates(self, q: np.ndarray, v: np.ndarray, impact: bool) -> list[ContactMode]:
+        """The modes the state allows, in the order of preference (see the module)."""
+        options = {}
+        for name in POINTS:
+            if not self.touching(name, q, v, impact):
+                options[name] = [PointContact.OFF]
+                continue
+            slip = self.point_state(name, q, v)[1][0]
+            if impact or abs(slip) <= VELOCITY_TOLERANCE:
+                options[name] = [
+                    PointContact.STICK,
+                    PointContact.SLIDE_FORWARD,
+                    PointContact.SLIDE_BACK,
+                    PointContact.OFF,
+                ]
+            else:
+                slide = PointContact.SLIDE_FORWARD if slip > 0.0 else PointContact.SLIDE_BACK
+                options[name] = [slide, PointContact.OFF]
+        stop_options = []
+        for k in self.stop_coordinates:
+            for bound in self.stops_at(k, q, v, impact):
+                stop_options.append([Stop(k, bound), None])
+        modes = []
+        for tip, heel in itertools.product(options["tip"], options["heel"]):
+            if tip.down and heel.down and tip is not heel:
+                continue  # a rigid flat foot sticks or slides as one body
+            for stops in itertools.product(*stop_options):
+                modes.append(ContactMode(tip, heel, tuple(sorted(s for s in stops if s is not None))))
+        return modes
+
+    def select(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        free_acceleration: np.ndarray,
+        *,
+        exclude: ContactMode | None = None,
+        phase: Phase | None = None,
+    ) -> ContactSolution:
+        """The consistent mode of the state (q, q̇) whose free acceleration is ABA(q, q̇, τ), and its solve.
+
+        ``exclude``: a mode whose constraint has just been found violated (it is taken again only if no other
+        mode is consistent); ``phase``: only the modes of that phase. Returns the least violating mode when
+        none is consistent.
+        """
+        minv = pin.computeMinverse(self.model, self.data, q)
+        modes = self.candidates(q, v, impact=False)
+        if phase is not None:
+            modes = [mode for mode in modes if mode.phase == phase] or modes
+        return self._first(modes, q, v, free_acceleration, minv, False, exclude)
+
+    def impact(self, q: np.ndarray, v_before: np.ndarray) -> ContactSolution:
+        """The plastic impact of the points and stops on which q sits: velocities after it and impulses.
+
+        Modes are tried as in :meth:`select` at the velocity level; a mode whose impact would raise the
+        kinetic energy is not consistent.
+        """
+        minv = pin.computeMinverse(self.model, self.data, q)
+        return self._first(self.candidates(q, v_before, impact=True), q, v_before, v_before, minv, True, None)
+
+    def _first(self, modes, q, v, base, minv, impact, exclude) -> ContactSolution:
+        best = None
+        kept = None
+        hmat = None
+        for mode in modes:
+            sol = self.solve(mode, q, v, base, minv, impact=impact)
+            if impact and sol.consistent:
+                if hmat is None:
+                    hmat = np.linalg.inv(minv)
+                if sol.result @ hmat @ sol.result > base @ hmat @ base * (1.0 + 1e-12) + 1e-12:
+                    sol = ContactSolution(
+                        mode, sol.result, sol.tip_force, sol.heel_force, sol.stop_forces, math.inf
+                    )
+            if sol.consistent:
+                if exclude is not None and mode == exclude:
+                    kept = sol
+                    continue
+                return sol
+            if best is None or sol.violation < best.violation:
+                best = sol
+        return kept if kept is not None else best
