@@ -164,11 +164,29 @@ def _close(a, b, path=""):
         assert a == b, path
 
 
+#: the figures of the push-off and the ballistic flight; from the lift-off on, the controller is now told of
+#: each contact change at once (it used to learn of the lift-off at the next sample), and the landing ends
+#: flat-footed, so the touchdown and what follows differ by design
+PUSH_OFF_FIGURES = (
+    "target_height_m",
+    "push_off_duration_s",
+    "planned_takeoff_velocity_mps",
+    "jump_height_m",
+    "apex_com_height_m",
+    "liftoff_com_height_m",
+    "liftoff_time_s",
+    "takeoff_velocity_mps",
+    "torque_limit_hits",
+)
+
+
 def test_ideal_actuators_reproduce_the_paper_idealised_jump(robot):
     summary = run_jump(robot, JumpTarget(height=0.10)).summary
-    summary["event_times_s"] = [e["time_s"] for e in summary["events"]]
-    summary["event_kinds"] = [e["kind"] for e in summary["events"]]
-    _close(summary, {k: v for k, v in REFERENCE.items() if not k.startswith("_")})
+    _close(summary, {k: REFERENCE[k] for k in PUSH_OFF_FIGURES})
+    first = summary["events"][0]
+    assert first["kind"] == "liftoff" and first["time_s"] == pytest.approx(
+        REFERENCE["liftoff_time_s"], abs=1e-12
+    )
     assert summary["actuators"] == "ideal" and summary["motors"] is None
 
 
@@ -214,12 +232,16 @@ def test_the_plant_limits_the_torque_at_every_stage_like_an_ode_solver(re40_robo
         applied, _ = robot.actuators.clip(command.tolist(), y[9:].tolist())
         return np.concatenate((y[6:], pin.aba(model, data, y[:6], y[6:], np.r_[0.0, 0.0, 0.0, applied])))
 
-    ode = solve_ivp(rhs, (0.0, 0.04), np.r_[q0, np.zeros(6)], rtol=1e-11, atol=1e-12, method="DOP853")
-    np.testing.assert_allclose(np.r_[result.q[-1], result.v[-1]], ode.y[:, -1], rtol=1e-6, atol=1e-7)
-    lo, hi = robot.actuators.torque_limits(result.v[-1, 3:])
-    assert result.tau[-1, 1] == pytest.approx(lo[1], rel=1e-12)  # the knee rides the envelope
+    # up to the first joint stop (a plastic impact the ODE does not have)
+    stop = result.first_event("joint_stop")
+    t_end = 0.04 if stop is None else stop.time
+    i = int(np.flatnonzero(result.t <= t_end)[-1] if stop is None else np.flatnonzero(result.t < t_end)[-1])
+    ode = solve_ivp(rhs, (0.0, result.t[i]), np.r_[q0, np.zeros(6)], rtol=1e-11, atol=1e-12, method="DOP853")
+    np.testing.assert_allclose(np.r_[result.q[i], result.v[i]], ode.y[:, -1], rtol=1e-6, atol=1e-7)
+    lo, hi = robot.actuators.torque_limits(result.v[i, 3:])
+    assert result.tau[i, 1] == pytest.approx(lo[1], rel=1e-12)  # the knee rides the envelope
     assert result.first_event("torque_limit").details["joint"] in ("knee", "ankle")
-    assert abs(result.v[-1, 4]) > 10.0  # fast enough for the voltage line, not only the current limit
+    assert abs(result.v[i, 4]) > 10.0  # fast enough for the voltage line, not only the current limit
 
 
 def test_time_to_reach_a_temperature_agrees_with_the_stepped_model():

@@ -64,8 +64,20 @@ def test_flight_cog_follows_the_parabola_of_its_take_off_state(flight):
 
 
 def test_flight_conserves_energy_and_angular_momentum(robot, flight):
-    drift = np.abs(flight.energy - flight.energy[0]).max() / abs(flight.energy[0])
-    assert drift < 1e-8, drift
+    # the limp joints strike their stops: plastic impacts, each losing what its event says, nothing else
+    stops = flight.events_of("joint_stop")
+    assert stops and all(e.details["energy_loss"] >= 0.0 for e in stops)
+    times = [0.0] + sorted({e.time for e in stops}) + [np.inf]
+    for start, end in zip(times[:-1], times[1:], strict=True):  # between impacts: conserved
+        inside = np.flatnonzero((flight.t > start) & (flight.t < end))
+        segment = flight.energy[inside]
+        drift = np.abs(segment - segment[0]).max() / abs(flight.energy[0])
+        assert drift < 1e-8, (start, drift)
+    for t in sorted({e.time for e in stops}):  # across one: the loss its events report
+        rows = np.flatnonzero(flight.t == t)
+        loss = flight.energy[rows[0]] - flight.energy[rows[-1]]
+        reported = max(e.details["energy_loss"] for e in stops if e.time == t)
+        assert loss == pytest.approx(reported, rel=1e-6, abs=1e-9)
     momentum = np.array(
         [robot.air.centroidal_angular_momentum(q, v) for q, v in zip(flight.q, flight.v, strict=True)]
     )
@@ -192,16 +204,18 @@ def test_liftoff_is_where_fz_crosses_zero(robot):
         gravity = pin.computeGeneralizedGravity(model, data, q)[3:] if phase == "ground" else 0.0
         return 30.0 * (target - q[3:]) - 1.0 * v[3:] + gravity
 
-    result = simulate(robot, push, q0, np.zeros(6), 0.6, control_rate=None, stop_on=frozenset({"liftoff"}))
+    # (a floor that does not let the foot slip: with μ = 0.8 this push slips first, then the tip lifts)
+    result = simulate(
+        robot, push, q0, np.zeros(6), 0.6, control_rate=None, friction_coefficient=5.0, stop_on={"liftoff"}
+    )
     liftoff = result.first_event("liftoff")
     assert liftoff is not None, result.events
     assert not liftoff.details.get("at_sample")
     assert abs(liftoff.details["Fz"]) < 1e-6
     rows = np.flatnonzero(result.t == liftoff.time)
     before = rows[0]
-    assert result.phase[before] == "ground"
-    fz = robot.ground_reaction(result.q[before, 2:], result.v[before, 2:], result.tau[before])[1]
-    assert abs(fz) < 1e-6
+    assert result.phase[before] in ("ground", "tip_slide")  # (near Fz = 0 any Fx exceeds μ Fz: it slips)
+    assert abs(result.grf[before, 1]) < 1e-6
     # Fz was positive before, all through the stance
     earlier = np.flatnonzero((result.t < liftoff.time - 0.005) & (result.phase == "ground"))
     assert np.all(result.grf[earlier, 1] > 0.0)
@@ -221,7 +235,7 @@ def test_pushed_robot_falls_and_names_the_point(robot):
     assert abs(point[1]) < 1e-9
 
 
-def test_heel_touching_down_is_heel_contact_not_a_fall(robot):
+def test_heel_touching_down_is_a_heel_strike_not_a_fall(robot):
     q0 = balanced(robot, (-0.7, 1.2, -0.6))
     v0 = np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.0])
     result = simulate(
@@ -230,13 +244,16 @@ def test_heel_touching_down_is_heel_contact_not_a_fall(robot):
         q0,
         v0,
         1.0,
-        stop_on=frozenset({"heel_contact", "fall"}),
+        stop_on=frozenset({"heel_strike", "fall"}),
     )
-    heel = result.first_event("heel_contact")
+    heel = result.first_event("heel_strike")
     assert heel is not None, result.events
-    assert result.end_reason == "heel_contact"
+    assert result.end_reason == "heel_strike"
     assert abs(robot.air.contact_points(result.q[-1])["heel"][1]) < 1e-9
     assert result.first_event("fall") is None
+    assert heel.details["energy_loss"] > 0.0 and heel.details["impulse"][1] > 0.0
+    assert heel.details["velocity"][1] < 0.0  # it came down onto the floor
+    assert result.phase[-1] in ("flat", "heel")
 
 
 def test_slip_is_reported_when_friction_is_exceeded(robot):
@@ -267,18 +284,22 @@ def test_torque_clips_are_counted_and_logged_once_per_onset(robot):
     assert np.all(np.abs(result.tau) <= robot.torque_limit + 1e-12)
 
 
-def test_joint_limit_event_names_the_joint(robot):
+def test_joint_stop_event_names_the_joint_and_holds_it_in_range(robot):
     q0 = balanced(robot, (-0.7, 1.2, -0.6))
 
     def bend_knee(t, phase, q, v):
         return np.array([0.0, 20.0, -5.0])
 
-    result = simulate(robot, bend_knee, q0, np.zeros(6), 0.5, stop_on=frozenset({"joint_limit", "fall"}))
-    event = result.first_event("joint_limit")
+    result = simulate(robot, bend_knee, q0, np.zeros(6), 0.5, stop_on=frozenset({"fall"}))
+    event = result.first_event("joint_stop")
     assert event is not None, result.events
     j = jumpbot_pin.AIR_JOINTS.index(event.details["joint"])
     bound = robot.air.limits.lower[j] if event.details["bound"] == "lower" else robot.air.limits.upper[j]
-    assert abs(result.q[-1, j] - bound) < 1e-9
+    assert event.details["limit"] == bound and event.details["energy_loss"] >= 0.0
+    at = result.at(event.time)
+    assert abs(result.q[at, j] - bound) < 1e-9
+    lower, upper = robot.air.limits.lower[3:], robot.air.limits.upper[3:]
+    assert np.all(result.q[:, 3:] >= lower - 1e-9) and np.all(result.q[:, 3:] <= upper + 1e-9)
 
 
 # -- determinism, files --------------------------------------------------------------------------
@@ -442,6 +463,12 @@ def test_event_kinds_are_a_string_enum_with_the_logged_values():
         "liftoff",
         "touchdown",
         "slip",
+        "stick",
+        "heel_strike",
+        "tip_lift",
+        "heel_lift",
+        "joint_stop",
+        "stop_release",
         "heel_contact",
         "fall",
         "joint_limit",
@@ -572,7 +599,7 @@ def test_a_guard_added_to_a_phase_is_located_without_changing_the_loop(robot):
     settings = SimulationSettings(0.3, stop_on=frozenset({"joint_limit"})).for_robot(robot)
     sim = HybridSimulator(robot, joint_pd(robot, [-0.7, 1.5, -0.6], kp=40.0, kd=1.0), settings)
     mark = KneeMark()
-    for phase in sim.phases.values():  # (this push lifts the foot at once: the knee passes in the air)
+    for phase in sim.phases.all():  # (this push lifts the foot at once: the knee passes in the air)
         phase.watch((*phase.families, mark))
     result = sim.run(q0, np.zeros(6))
     event = result.first_event("joint_limit")

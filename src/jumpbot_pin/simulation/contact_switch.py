@@ -137,6 +137,13 @@ class ContactSwitch:
         target, y_new = self.settle(
             t, phase.mode, q, v, log, release=release, final=final, at_sample=at_sample
         )
+        if target is phase and not release and not final:
+            # a point (joint) that had just left sinks at once without speed: its release was at the
+            # boundary of consistency; the mode it left is not kept (choose again without it)
+            q, v = phase.air_state(y)
+            target, y_new = self.settle(
+                t, phase.mode, q, v, log, release=True, final=final, at_sample=at_sample
+            )
         log.row(t, target.phase, *target.air_state(y_new), target.contact_forces(t, y_new))
         return Transition(target.phase, y_new, target=target)
 
@@ -214,13 +221,16 @@ class ContactSwitch:
                     out.append((k, bound))
         return out
 
-    def _choose(self, t, old: ContactMode, q, v, asked: Phase, *, release: bool, final: bool) -> ContactSolution:
+    def _choose(
+        self, t, old: ContactMode, q, v, asked: Phase, *, release: bool, final: bool
+    ) -> ContactSolution:
         """The consistent mode under the applied torque (the controller last asked in phase ``asked``).
 
         The controller is asked again while the phase changes. If its torque sends the robot back to a phase
-        already tried (its law in one phase undoes the contact of the other: a continuous controller at a
-        lift-off it cannot quite make), the phase whose own law's torque breaks its conditions least is
-        taken, with that torque.
+        already tried (its law in one phase undoes the contact of the other), a sampled controller's last
+        torque holds until its next sample and the mode is the one consistent under it; for a continuous
+        controller (asked again at every instant) the phase whose own law's torque breaks its conditions
+        least is taken, with that torque.
         """
         floor, actuation = self.floor, self.actuation
         exclude = old if release else None
@@ -236,6 +246,9 @@ class ContactSwitch:
             asked = solution.mode.phase
             actuation.update(t, asked, q.copy(), v.copy())
             tried[asked] = actuation.snapshot()
+        if self.phases.options[0]:  # sampled: the torque of the last call holds to the next sample
+            free = free_acceleration(self.phases.air, np.concatenate((q, v)))
+            return floor.select(q, v, free)
         best = None
         for phase, snapshot in tried.items():
             actuation.restore(snapshot)
