@@ -51,8 +51,9 @@ EPSILON = 5.0 * FORCE_TOLERANCE
 
 
 class ContactPhase(HybridPhase):
-    """One contact mode on the air model (see the module); the anchors of its sticking points are set by
-    :meth:`anchor_at` when it is entered.
+    """One contact mode on the air model (see the module).
+
+    The anchors of its sticking points (and the flat foot's angle) are set by :meth:`anchor_at` on entry.
     """
 
     projects = True

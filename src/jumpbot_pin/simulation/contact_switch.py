@@ -125,6 +125,7 @@ class ContactSwitch:
 
     @property
     def floor(self) -> FloorContacts:
+        """The floor's contacts of the phases."""
         return self.phases.floor
 
     def __call__(
