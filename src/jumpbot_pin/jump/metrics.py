@@ -1,6 +1,17 @@
 """The figures of a simulated jump: :class:`JumpMetrics`, read off the plan and the simulation log.
 
 ``summary.json`` is :meth:`JumpMetrics.to_json`; every figure is in SI units, its unit in its name.
+
+**Landed.** A run has landed when it (1) touched down on the foot after the lift-off (a "touchdown" or a
+"heel_strike" event after the first "liftoff"), (2) logged no "fall", (3) never put a named point through the
+floor (every row's foot tip, heel, ankle, knee, hip and trunk top at z ≥ −``FLOOR_TOLERANCE``), (4) never took
+a joint out of its URDF range (q4 … q6 within the limits ± ``LIMIT_TOLERANCE``) and (5) stands at the end: the
+last phase is one of :data:`STANDING_PHASES` (the foot held, not sliding) and the robot is at rest over the
+last ``REST_WINDOW`` (:data:`REST_SPEED`). ``landing_checks`` gives each of the five.
+
+**Support.** The support polygon of a row is the part of the floor between the points that hold the foot:
+[x_heel, x_tip] with the foot flat, the single point of the tip (or the heel) otherwise. The ZMP margin is
+the ZMP's smallest distance from the polygon's ends, negative outside it, 0 on a single point.
 """
 
 from __future__ import annotations
@@ -10,12 +21,23 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot, Phase
+from ..dynamics.jumpbot import ACTUATED_JOINTS, CONTACT_POINTS, Jumpbot, Phase
 from ..planning.push_off import PushOffPlan
 from ..simulation.result import SimulationResult
-from .motor_metrics import MotorMetrics, motor_metrics
+from .motor_metrics import MotorMetrics, held_mean, motor_metrics
 
-__all__ = ["JumpMetrics", "TrackingError", "summarize", "REST_SPEED", "REST_WINDOW", "FRICTION_LOAD_SHARE"]
+__all__ = [
+    "FLOOR_TOLERANCE",
+    "FRICTION_LOAD_SHARE",
+    "JumpMetrics",
+    "LIMIT_TOLERANCE",
+    "REST_SPEED",
+    "REST_WINDOW",
+    "STANDING_PHASES",
+    "TrackingError",
+    "summarize",
+    "support_polygon",
+]
 
 #: A run "ends at rest" when every joint turns slower than this (rad/s) and the COG moves slower than
 #: REST_SPEED[1] m/s over the last REST_WINDOW seconds.
@@ -23,6 +45,15 @@ REST_SPEED = (0.05, 0.01)
 REST_WINDOW = 0.1
 #: Friction ratios are taken where the foot carries at least this share of the robot's weight.
 FRICTION_LOAD_SHARE = 0.05
+#: m: a named point this far below the floor (z < −FLOOR_TOLERANCE) has passed through it.
+FLOOR_TOLERANCE = 1e-9
+#: rad: a joint this far beyond a URDF limit has left its range.
+LIMIT_TOLERANCE = 1e-9
+#: The phases a run may end in and count as standing: the foot held on the floor, not sliding.
+STANDING_PHASES = (Phase.GROUND, Phase.FLAT, Phase.HEEL)
+#: Events that end a flight: the foot (its tip or its heel) reaches the floor.
+LANDING_EVENTS = ("touchdown", "heel_strike")
+_FINISH = {Phase.FLAT: "flat", Phase.GROUND: "tiptoe"}
 
 
 @dataclass(frozen=True)

@@ -188,8 +188,10 @@ class ImpactDetails(EventDetails):
 
 @details
 class StopDetails(EventDetails):
-    """A joint strikes its hard stop: the joint, its bound ("lower"/"upper") and limit (rad), its velocity
-    just before (rad/s), the stop's impulse (N m s) and the kinetic energy the whole impact lost (J).
+    """A joint strikes its hard stop ("joint_stop").
+
+    The joint, its bound ("lower"/"upper") and limit (rad), its velocity just before (rad/s), the stop's
+    impulse (N m s) and the kinetic energy the whole impact lost (J).
     """
 
     joint: str
@@ -202,8 +204,10 @@ class StopDetails(EventDetails):
 
 @details
 class ContactDetails(GuardDetails):
-    """A contact changes without an impact ("tip_lift", "heel_lift", "stick"), or a named point other
-    than the foot's reaches the floor ("fall"; files before 0.3 also have "heel_contact").
+    """A contact changes without an impact, or another named point reaches the floor.
+
+    Kinds: "tip_lift", "heel_lift", "stick" (the point "jam": a slip stopped by an impulse), "fall";
+    files before 0.3 also have "heel_contact".
 
     The point's name, its x (m) and the phase it happened in.
     """

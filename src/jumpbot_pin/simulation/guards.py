@@ -47,8 +47,8 @@ class Transition(NamedTuple):
     Attributes:
         phase: the next phase. y: its state. forced: the ground phase is entered by a touchdown of a tip
         that had just left the floor (the foot is then held on it). released: the air phase is entered with
-        the tip on the floor (the touchdown guard starts disarmed). target: the phase object to enter (None: the
-        simulator's phase of ``phase``).
+        the tip on the floor (the touchdown guard starts disarmed). target: the phase object to enter
+        (None: the simulator's phase of ``phase``).
     """
 
     phase: Phase

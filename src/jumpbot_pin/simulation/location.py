@@ -75,8 +75,10 @@ def _after_excursion(value, i: int) -> float:
 
 
 def _right_of_jump(value, i: int, theta: float) -> float:
-    """θ itself, or, when the guard jumps there (a controller switching its law at that instant: the value
-    is still > 0), the nearest θ above it where the guard is ≤ 0."""
+    """θ itself, or the nearest θ above it where the guard is ≤ 0 when the guard jumps there.
+
+    (A controller that switches its law at that instant: the value there is still > 0.)
+    """
     for _ in range(16):
         if theta >= 1.0 or value(theta, i) <= 0.0:
             return theta

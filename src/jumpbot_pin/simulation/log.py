@@ -1,7 +1,7 @@
 """The growing log of a run (rows and events) and the quantities derived from it at the end.
 
-Rows are (t, phase, q (6,), v (6,), τ (3,), contact forces (4,)) in air coordinates; τ is the torque applied from that instant
-on. At the end every row gets, from the model alone (no integration state):
+Rows are (t, phase, q (6,), v (6,), τ (3,), contact forces (4,)) in air coordinates; τ is the torque
+applied from that instant on. At the end every row gets, from the model alone (no integration state):
 
     contact the floor's forces on the tip and the heel, logged with each row by its phase (the ground phase:
             RNEA; the other contact phases: the mode's constraint forces); GRF = their sum;

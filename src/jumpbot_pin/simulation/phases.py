@@ -108,7 +108,7 @@ class HybridPhase:
         """Put y back on the phase's constraints, in place (only when ``projects``)."""
 
     def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
-        """(tip (2,), heel (2,), stop forces (k,)): the floor's forces on the points and the stops', N (N m)."""
+        """(tip (2,), heel (2,), stop forces (k,)): the floor's forces on the points, the stops', N (N m)."""
         return np.zeros(2), np.zeros(2), np.zeros(0)
 
     def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
