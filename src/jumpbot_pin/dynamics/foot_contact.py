@@ -91,7 +91,7 @@ class PointContact(StrEnum):
 
 @dataclass(frozen=True, order=True)
 class Stop:
-    """An engaged hard stop: coordinate k of q (3, 4, 5: ankle, knee, hip) at ``bound`` (−1 lower, +1 upper)."""
+    """An engaged hard stop: coordinate k of q (3, 4, 5: ankle, knee, hip) at ``bound`` (−1 lower, +1 up)."""
 
     coordinate: int
     bound: int
