@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 import jumpbot_pin
-from jumpbot_pin.control import JumpController
+from jumpbot_pin.control import JumpController, LandingSettings
 from jumpbot_pin.jump import run_jump
 
 from . import environment_line
@@ -55,6 +55,8 @@ GROWTH_TIMES = (1.0, 2.0, 4.0)
 EQ9_TOL = 1e-9
 
 MODES = ("push_off", "flight", "landing")
+#: the regimes timed are the paper's: its flight (joints out and back) and the landing on the toe tip
+TIPTOE = LandingSettings(finish="tiptoe")
 
 
 @dataclass(frozen=True)
@@ -77,7 +79,7 @@ class Latency:
 # -- states and controllers in each regime ------------------------------------------------------------------
 def jump_log(robot: jumpbot_pin.Jumpbot, t_final: float = 2.0):
     """A default jump, and the log row indices of each regime: {mode: indices}."""
-    outcome = run_jump(robot, t_final=t_final)
+    outcome = run_jump(robot, t_final=t_final, landing=TIPTOE)
     result, plan = outcome.result, outcome.plan
     t, phase = result.t, result.phase
     liftoff = result.first_event("liftoff").time
@@ -98,7 +100,7 @@ def controller_in(robot, outcome, rows: dict, mode: str) -> tuple[JumpController
     braking profile); the remaining rows of the regime do not change the controller's episode.
     """
     result = outcome.result
-    controller = JumpController(robot, outcome.plan)
+    controller = JumpController(robot, outcome.plan, landing=TIPTOE)
     first = int(rows[mode][0])
     for i in range(first + 1):
         controller(float(result.t[i]), str(result.phase[i]), result.q[i], result.v[i])

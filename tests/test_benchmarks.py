@@ -147,12 +147,12 @@ def _eq9_by_hand(model, p, q, v, a2c):
 
 def test_control_loop_quick_run_and_the_timed_step_is_eq9(robot, rng, capsys):
     from benchmarks import control_loop
-    from jumpbot_pin.control import JumpController
+    from jumpbot_pin.control import JumpController, LandingSettings
     from jumpbot_pin.planning import JumpTarget, plan_push_off
 
     # the step that is timed is Eqs. 9-10: push-off on the ground model (q3 passive) ...
     plan = plan_push_off(robot, JumpTarget())
-    controller = JumpController(robot, plan)
+    controller = JumpController(robot, plan, landing=LandingSettings(finish="tiptoe"))
     q0, v0 = controller.initial_state
     gains = controller.gains
     for t in (0.0, 0.3 * plan.duration, 0.8 * plan.duration):

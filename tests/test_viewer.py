@@ -108,7 +108,8 @@ def test_page_is_self_contained_and_animated(robot, result, tmp_path):
     commands = commands_of(page)
     kinds = [c["type"] for c in commands]
     assert kinds.count("set_animation") == 1 and kinds[-1] == "set_animation", "animation applied last"
-    assert kinds.count("set_object") >= 9 + 6  # nine robot visuals; floor, 2 markers, shaft, head, trace
+    # nine robot visuals; floor, 2 COG markers, shaft, head, trace, 2 heel markers, support polygon
+    assert kinds.count("set_object") >= 9 + 9
 
 
 def test_animation_frames_follow_the_result(robot, result, tmp_path):

@@ -7,11 +7,20 @@
 - flight (air): Eqs. 9-10 on the air model (q1, q2, q3 passive), the joints brought to rest and back to the
   joint angles they had at lift-off — a path out and back along one line in joint space, so the body's net
   rotation over the flight is zero (angular momentum about the COG is conserved and ≈ 0) and the foot tip
-  comes down under the COG;
-- landing and standing (ground, after touchdown; beyond the paper): Eq. 9 with q̈2c from the COG/trunk task
-  solver (:mod:`~jumpbot_pin.dynamics.task_space`): the COG is braked along a quintic to a rest height, kept
-  above the tip by the centroidal balance law, and the trunk angle is held — q3 is controlled only
-  indirectly, through Eq. (6).
+  comes down under the COG. With ``finish="flat"`` (the default) the knee and hip go instead to
+  ``landing_pose`` and the ankle turns the light foot (q̈3 ≈ −q̈4) to ``flat_margin`` short of flat, so the
+  tip touches down first, the heel a few millimetres above the floor;
+- landing on the tip (ground, after touchdown; beyond the paper): Eq. 9 with q̈2c from the COG/trunk task
+  solver (:mod:`~jumpbot_pin.dynamics.task_space`): the COG is braked along a quintic, the trunk angle held,
+  and the COG either kept above the tip by the centroidal balance law (``finish="tiptoe"``: the robot stands
+  on its toe tip, the paper's point foot) or held above the middle of the foot (``finish="flat"``: the robot
+  tips back onto its heel within milliseconds: the heel strike, a plastic impact with the stacked rows) —
+  q3 is controlled only indirectly, through Eq. (6);
+- standing (the foot flat): Eq. 9 with no passive DOF (:mod:`~jumpbot_pin.control.flat_stance`): what is
+  left of the fall is braked over ``flat_depth``, then the COG moves along quintics to the middle of the foot
+  and up to a stance with the knee bent ``stand_knee`` and the trunk upright; the ZMP is kept inside the
+  foot, ``zmp_margin`` of its length from either end. Any other contact phase (heel only, sliding) also uses
+  this law.
 
 Lifecycle (:mod:`~jumpbot_pin.control.protocol`): the simulator calls ``reset(t0, phase, q0, v0)`` at the
 start of every run (a run that starts in the air is a drop: the joints are held, then the robot lands), then
@@ -26,16 +35,22 @@ from enum import StrEnum
 
 import numpy as np
 import pinocchio as pin
+from scipy.optimize import brentq
 
 from ..checks import is_real
+from ..dynamics.foot_contact import FloorContacts
 from ..dynamics.jumpbot import Jumpbot, Phase
 from ..dynamics.task_space import GroundTaskSolver, characteristic_polynomial, gains_from_polynomial
 from ..errors import InvalidArgumentError
 from ..planning.polynomials import Quintic
 from ..planning.push_off import PushOffPlan
 from .computed_torque import PartitionedComputedTorque, TrackingGains
+from .flat_stance import FlatFootLaw
 
-__all__ = ["JumpMode", "LandingSettings", "JumpController"]
+__all__ = ["FINISHES", "JumpMode", "LandingSettings", "JumpController"]
+
+#: How a landing ends: on the whole foot, or on the toe tip (the paper's point foot).
+FINISHES = ("flat", "tiptoe")
 
 
 class JumpMode(StrEnum):
@@ -45,6 +60,7 @@ class JumpMode(StrEnum):
     STOP_ON_GROUND = "stop_on_ground"
     FLIGHT = "flight"
     LANDING = "landing"
+    STANDING = "standing"
 
 
 @dataclass(frozen=True)
@@ -62,6 +78,17 @@ class LandingSettings:
             predicted flight time).
         flight_start_from_plan: start the flight's stopping profile from the push-off's final joint
             accelerations (True) rather than from zero acceleration (a step in the commanded torque).
+        finish: "flat" (put the heel down and stand on the whole foot) or "tiptoe" (stay on the toe tip).
+        flat_margin: in flight (``finish="flat"``) the foot is turned to this angle short of flat, rad:
+            the tip touches down first, the heel a little above the floor.
+        foot_turn_time: time to turn the foot in flight, s (capped to 60 % of the predicted flight time).
+        landing_pose: (knee, hip) at touchdown with ``finish="flat"``, rad: a leg straight enough that the
+            heel strike loads the tip too (a deeper crouch makes the foot rock onto its heel).
+        flat_depth: how far the COG sinks on the flat foot while the rest of the fall is braked, m.
+        zmp_margin: on the flat foot the ZMP is kept this share of the foot's length inside its ends.
+        stand_duration: time to move the COG from the heel strike to the standing pose, s.
+        stand_knee: the knee angle of the standing pose, rad (straighter legs: less knee torque).
+        kp_stand, kd_stand: COG and trunk tracking on the flat foot, 1/s², 1/s.
     """
 
     depth: float = 0.10
@@ -73,6 +100,16 @@ class LandingSettings:
     kd_trunk: float = 40.0
     flight_stop_time: float = 0.12
     flight_start_from_plan: bool = True
+    finish: str = "flat"
+    flat_margin: float = 0.03
+    landing_pose: tuple[float, float] = (0.9, -0.6)
+    flat_depth: float = 0.06
+    zmp_margin: float = 0.2
+    foot_turn_time: float = 0.15
+    stand_duration: float = 0.6
+    stand_knee: float = 0.35
+    kp_stand: float = 100.0
+    kd_stand: float = 20.0
 
     def __post_init__(self) -> None:
         for name in (
@@ -83,6 +120,14 @@ class LandingSettings:
             "kp_trunk",
             "kd_trunk",
             "flight_stop_time",
+            "flat_margin",
+            "flat_depth",
+            "zmp_margin",
+            "foot_turn_time",
+            "stand_duration",
+            "stand_knee",
+            "kp_stand",
+            "kd_stand",
         ):
             value = getattr(self, name)
             if not is_real(value) or not math.isfinite(value) or value <= 0:
@@ -90,6 +135,8 @@ class LandingSettings:
         poles = self.balance_poles
         if len(poles) != 3 or not all(is_real(p) and math.isfinite(p) and p < 0 for p in poles):
             raise InvalidArgumentError("balance_poles", "expected three finite negative numbers (1/s)", poles)
+        if self.finish not in FINISHES:
+            raise InvalidArgumentError("finish", f"expected one of {FINISHES}", self.finish)
 
 
 @dataclass
@@ -104,6 +151,10 @@ class _Episode:
     landing_height: Quintic | None = None
     rest_height: float = 0.0
     trunk_hold: float = 0.0
+    foot_turn: Quintic | None = None
+    rise: Quintic | None = None
+    stand: Quintic | None = None
+    stand_start: float = 0.0
     mode: JumpMode = JumpMode.PUSH_OFF
 
 
@@ -134,6 +185,8 @@ class JumpController:
         self.ground_law = PartitionedComputedTorque(robot.ground.model, 1)
         self.air_law = PartitionedComputedTorque(robot.air.model, 3)
         self.task = GroundTaskSolver(robot.ground.model)
+        self.flat_law = FlatFootLaw(robot.air.model)
+        self.foot = FloorContacts(robot.air.model, 0.0)
         self._push_off = plan.sampler(slice(1, 4))
         self._balance_polynomial = characteristic_polynomial(self.landing.balance_poles)
         self.gravity = robot.gravity
@@ -188,7 +241,9 @@ class JumpController:
         if phase == Phase.AIR:
             return self._flight(t, q, v)
         if ep.flown:
-            return self._landing(t, q, v)
+            if phase == Phase.GROUND:
+                return self._landing(t, q, v)
+            return self._standing(t, q, v)
         if t <= self.plan.duration:
             ep.mode = JumpMode.PUSH_OFF
             d = self._push_off(t)
@@ -218,31 +273,107 @@ class JumpController:
             ep.stop_start = t
             a0 = self.plan.a[-1, 1:] if self.landing.flight_start_from_plan else np.zeros(3)
             ep.stop = Quintic.fit(duration, (q[3:], v[3:], a0), (q[3:], np.zeros(3), np.zeros(3)))
+            if self.landing.finish == "flat":  # the knee and hip go to the landing pose, the foot turns flat
+                turn = min(self.landing.foot_turn_time, 0.6 * flight_time)
+                land = np.array([q[3], *self.landing.landing_pose])
+                ep.stop = Quintic.fit(turn, (q[3:], v[3:], a0), (land, np.zeros(3), np.zeros(3)))
+                target = self.foot.flat_angle - self.landing.flat_margin
+                ep.foot_turn = Quintic.fit(turn, (q[2], v[2], 0.0), (target, 0.0, 0.0))
         gains = self.gains
         feedforward = ep.stop.feedforward(t - ep.stop_start, gains.kp, gains.kd)
-        return self.air_law.torque(q, v, feedforward - gains.kp * q[3:] - gains.kd * v[3:])
+        acc = feedforward - gains.kp * q[3:] - gains.kd * v[3:]
+        if ep.foot_turn is not None:
+            # the light foot turns against the body about the ankle (q̈3 ≈ −q̈4): the ankle drives the
+            # foot's absolute angle q3 to its touchdown angle
+            q3d, v3d, a3d = ep.foot_turn(t - ep.stop_start)
+            acc[0] = -a3d + gains.kp * (q[2] - q3d) + gains.kd * (v[2] - v3d)
+        return self.air_law.torque(q, v, acc)
 
     def _landing(self, t, q, v):
         ep = self._episode
         qg, vg = q[2:], v[2:]
         x, z, vx, vz, momentum, trunk, trunk_rate = self.task.state_values(qg, vg)
         settings = self.landing
-        if ep.mode is not JumpMode.LANDING:
-            ep.mode = JumpMode.LANDING
+        if ep.landing_height is None:  # the first touchdown
             ep.touchdown_time = t
             dz = min(vz, 0.0)
             duration = max(settings.min_duration, 2.2 * settings.depth / max(-dz, 1e-6))
             ep.rest_height = z - settings.depth
             ep.landing_height = Quintic.fit(duration, (z, dz, 0.0), (ep.rest_height, 0.0, 0.0))
             ep.trunk_hold = trunk
+        if ep.mode is not JumpMode.LANDING:
+            ep.mode = JumpMode.LANDING
         elapsed = t - ep.touchdown_time
         if elapsed < ep.landing_height.duration:
             zd, dzd, ddzd = ep.landing_height.scalar(elapsed)
         else:
             zd, dzd, ddzd = ep.rest_height, 0.0, 0.0
         az = ddzd + settings.kp_height * (zd - z) + settings.kd_height * (dzd - vz)
-        height = max(z, 0.05)
-        k1, k2, k3 = gains_from_polynomial(self._balance_polynomial, max((self.gravity + az) / height, 1.0))
-        ax = -k1 * x - k2 * vx - k3 * momentum / (self.task.mass * height)
         at = settings.kp_trunk * (ep.trunk_hold - trunk) - settings.kd_trunk * trunk_rate
+        if settings.finish == "flat":  # the COG kept above the middle of the foot: it tips onto the heel
+            middle = 0.5 * float(self.foot.heel_offset(self.foot.flat_angle)[0])
+            ax = settings.kp_stand * (middle - x) - settings.kd_stand * vx
+        else:
+            height = max(z, 0.05)
+            omega2 = max((self.gravity + az) / height, 1.0)
+            k1, k2, k3 = gains_from_polynomial(self._balance_polynomial, omega2)
+            ax = -k1 * x - k2 * vx - k3 * momentum / (self.task.mass * height)
         return self.task.solve(qg, vg, (ax, az), at)[1][1:]
+
+    def _standing(self, t, q, v):
+        ep = self._episode
+        settings = self.landing
+        law = self.flat_law
+        x, z, vx, vz, trunk, trunk_rate = law.state_values(q, v)
+        if ep.mode is not JumpMode.STANDING:
+            ep.mode = JumpMode.STANDING
+            ep.stand_start = t
+            middle = q[0] + 0.5 * float(self.foot.heel_offset(q[2])[0])
+            # brake what is left of the fall over ``flat_depth`` (at least min_duration), then rise
+            fall = max(-vz, 0.0)
+            brake = max(settings.min_duration, 2.2 * settings.flat_depth / max(fall, 1e-6))
+            low = z - (settings.flat_depth if fall > 0.1 else 0.0)
+            start = (np.array([x, z, trunk]), np.array([vx, vz, trunk_rate]), np.zeros(3))
+            held = np.array([x, low, trunk])
+            ep.stand = Quintic.fit(brake, start, (held, np.zeros(3), np.zeros(3)))
+            height = self.stand_height(q, middle, settings.stand_knee)
+            ep.rise = Quintic.fit(
+                settings.stand_duration,
+                (held, np.zeros(3), np.zeros(3)),
+                (np.array([middle, height, 0.0]), np.zeros(3), np.zeros(3)),
+            )
+        elapsed = t - ep.stand_start
+        if elapsed <= ep.stand.duration:
+            (xd, zd, td), (vxd, vzd, vtd), (axd, azd, atd) = ep.stand(elapsed)
+        else:
+            (xd, zd, td), (vxd, vzd, vtd), (axd, azd, atd) = ep.rise(elapsed - ep.stand.duration)
+        kp, kd = settings.kp_stand, settings.kd_stand
+        ax = axd + kp * (xd - x) + kd * (vxd - vx)
+        az = azd + kp * (zd - z) + kd * (vzd - vz)
+        at = atd + kp * (td - trunk) + kd * (vtd - trunk_rate)
+        az = max(az, -0.5 * self.gravity)  # the floor must keep pushing
+        tip, heel = float(q[0]), float(q[0] + self.foot.heel_offset(q[2])[0])
+        margin = settings.zmp_margin * abs(tip - heel)
+        support = (min(tip, heel) + margin, max(tip, heel) - margin)
+        return law.torque(q, v, (ax, az), at, support=support)
+
+    def stand_height(self, q: np.ndarray, middle: float, knee: float) -> float:
+        """COG height (m) of a pose on the foot at q (its q1, q2, q3), the knee at ``knee`` (rad).
+
+        The trunk upright, the COG above ``middle`` (m); the COG height at q if no ankle angle puts it there.
+        """
+        air = self.robot.air
+        lower, upper = air.limits.lower[3], air.limits.upper[3]
+
+        def pose(ankle: float) -> np.ndarray:
+            return np.array([q[0], q[1], q[2], ankle, knee, -(q[2] + ankle + knee)])
+
+        def offset(ankle: float) -> float:
+            return float(air.com(pose(ankle))[0]) - middle
+
+        grid = np.linspace(lower, upper, 41)
+        values = [offset(a) for a in grid]
+        for a, b, fa, fb in zip(grid[:-1], grid[1:], values[:-1], values[1:], strict=True):
+            if fa * fb <= 0.0:
+                return float(air.com(pose(brentq(offset, a, b, xtol=1e-12)))[1])
+        return float(air.com(q)[1])

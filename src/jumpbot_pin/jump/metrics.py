@@ -36,7 +36,7 @@ __all__ = [
     "STANDING_PHASES",
     "TrackingError",
     "summarize",
-    "support_polygon",
+    "support_polygons",
 ]
 
 #: A run "ends at rest" when every joint turns slower than this (rad/s) and the COG moves slower than
@@ -73,13 +73,25 @@ class JumpMetrics:
             (peak torques per actuated joint, {"ankle", "knee", "hip"} → N m).
         jump_height_m: apex COG height minus COG height at lift-off, the apex from the flight samples as
             max(z + max(ż, 0)² / 2g) (exact on a ballistic flight between samples).
-        apex_com_height_m, liftoff_com_height_m, liftoff_time_s, touchdown_time_s, flight_time_s,
-            takeoff_velocity_mps: the flight as simulated.
+        apex_com_height_m, liftoff_com_height_m, liftoff_time_s, takeoff_velocity_mps: the flight, simulated.
+        touchdown_time_s: the first "touchdown" (the tip reaches the floor) after the lift-off, s.
+        flight_time_s: from the lift-off to the first landing event after it (touchdown or heel strike), s.
         peak_torque_Nm: largest applied |τ| per joint; torque_limit_Nm; torque_limit_hits: clipped commands.
         push_off_tracking_error_rad: :class:`TrackingError` of the joints against the plan.
-        max_grf_N, max_friction_ratio (|Fx|/Fz where Fz ≥ 5 % of the weight), friction_coefficient.
+        max_grf_N (largest total normal force on the foot), max_friction_ratio (|Fx|/Fz of the total where
+            Fz ≥ 5 % of the weight), friction_coefficient.
         com_drift_x_m: largest |x_COG − x_COG(0)|.
-        landed: touched down, did not fall, on the ground at the end and at rest; fell: a fall event.
+        landed: see the module doc; landing_checks: its five conditions, name → bool ("touched_down",
+            "no_fall", "above_floor", "within_joint_range", "standing"). fell: a fall event.
+        phases: the phases in order, [{"phase", "start_s", "end_s"}, …] (zero-length ones left out).
+        final_phase: the phase of the last row. finish: "flat" (ends on the flat foot), "tiptoe" (on the
+            tip, phase "ground"), else the final phase.
+        support_polygon_m: [x_min, x_max] of the support polygon at the end, m (None in the air).
+        zmp_margin_m: over the last REST_WINDOW, the smallest distance of the ZMP from the ends of the support
+            polygon, m (negative: outside; 0.0 on the tip or the heel alone); None unless standing.
+        hold_torque_Nm: mean |τ| per joint over the last REST_WINDOW (time average, torques held), N m.
+        heel_strike_time_s: the first heel strike after the lift-off (without a lift-off: of the run), s.
+        max_heel_force_N: largest normal force of the floor on the heel, N.
         end_time_s; events: the log's events as JSON; wall_time_s, real_time_factor: simulation speed.
         actuators: "ideal" or "re40". motors: :class:`~jumpbot_pin.jump.motor_metrics.MotorMetrics`
             (None for ideal actuators).
@@ -106,6 +118,15 @@ class JumpMetrics:
     com_drift_x_m: float
     landed: bool
     fell: bool
+    landing_checks: dict[str, bool]
+    phases: list[dict]
+    final_phase: str
+    finish: str
+    support_polygon_m: list[float] | None
+    zmp_margin_m: float | None
+    hold_torque_Nm: dict[str, float]
+    heel_strike_time_s: float | None
+    max_heel_force_N: float
     end_time_s: float
     events: list[dict]
     wall_time_s: float
@@ -118,17 +139,23 @@ class JumpMetrics:
         return asdict(self)
 
 
+def _after(result: SimulationResult, kinds, time: float):
+    """The first event of one of ``kinds`` strictly after ``time`` (s), or None."""
+    return next((e for e in result.events if e.kind in kinds and e.time > time), None)
+
+
 def _flight(result: SimulationResult, g: float) -> dict:
     """Lift-off, touchdown and apex figures of the first flight (None entries when there is none)."""
     t = result.t
     liftoff = result.first_event("liftoff")
-    touchdown = next((e for e in result.events_of("touchdown") if liftoff and e.time > liftoff.time), None)
+    touchdown = _after(result, ("touchdown",), liftoff.time) if liftoff else None
+    landing = _after(result, LANDING_EVENTS, liftoff.time) if liftoff else None
     out = dict.fromkeys(
         ("jump_height_m", "apex_com_height_m", "liftoff_com_height_m", "takeoff_velocity_mps")
     )
     out["liftoff_time_s"] = liftoff.time if liftoff else None
     out["touchdown_time_s"] = touchdown.time if touchdown else None
-    out["flight_time_s"] = (touchdown.time - liftoff.time) if touchdown is not None else None
+    out["flight_time_s"] = (landing.time - liftoff.time) if landing is not None else None
     if liftoff is None:
         return out
     in_air = result.phase == Phase.AIR
@@ -138,7 +165,7 @@ def _flight(result: SimulationResult, g: float) -> dict:
     first_air = air_rows[air_rows >= k][0] if np.any(air_rows >= k) else k
     out["liftoff_com_height_m"] = float(result.com[first_air, 1])
     out["takeoff_velocity_mps"] = float(result.com_velocity[first_air, 1])
-    end = np.searchsorted(t, touchdown.time, side="left") if touchdown is not None else len(t)
+    end = np.searchsorted(t, landing.time, side="left") if landing is not None else len(t)
     rows = air_rows[(air_rows >= first_air) & (air_rows <= end)]
     if rows.size:
         vz = np.maximum(result.com_velocity[rows, 1], 0.0)
@@ -147,15 +174,93 @@ def _flight(result: SimulationResult, g: float) -> dict:
     return out
 
 
-def _landed(result: SimulationResult, touched_down: bool, fell: bool) -> bool:
-    """Touched down, did not fall, on the ground at the end and at rest over the last REST_WINDOW."""
-    if not touched_down or fell or str(result.phase[-1]) != Phase.GROUND:
-        return False
-    t = result.t
-    recent = t >= t[-1] - REST_WINDOW
+def _named_points(robot: Jumpbot, q: np.ndarray) -> dict[str, np.ndarray]:
+    """World (x, z) of every named point (``CONTACT_POINTS``) at every row, name → (N, 2), m."""
+    rows = [robot.air.contact_points(qk) for qk in q]
+    return {
+        name: np.array([row[name] for row in rows], dtype=float).reshape(-1, 2) for name in CONTACT_POINTS
+    }
+
+
+def support_polygons(phase, tip_x, heel_x) -> np.ndarray:
+    """The support polygon [x_min, x_max] (m) of every row, (N, 2), from its phase and the tip's and heel's x.
+
+    The foot flat ("flat", "flat_slide"): [heel, tip] (sorted); the tip alone ("ground", "tip_slide"): the
+    tip's single point; the heel alone ("heel", "heel_slide"): the heel's; in the air: NaN.
+    """
+    phase = np.asarray(phase).astype(str)
+    tip_x = np.asarray(tip_x, dtype=float)
+    heel_x = np.asarray(heel_x, dtype=float)
+    flat = np.isin(phase, [Phase.FLAT, Phase.FLAT_SLIDE])
+    tip = np.isin(phase, [Phase.GROUND, Phase.TIP_SLIDE])
+    heel = np.isin(phase, [Phase.HEEL, Phase.HEEL_SLIDE])
+    single = np.where(tip, tip_x, np.where(heel, heel_x, np.nan))
+    lo = np.where(flat, np.minimum(tip_x, heel_x), single)
+    hi = np.where(flat, np.maximum(tip_x, heel_x), single)
+    return np.column_stack([lo, hi]).reshape(-1, 2)
+
+
+def _final_rows(t: np.ndarray) -> np.ndarray:
+    """The rows of the last REST_WINDOW (bool mask)."""
+    return t >= t[-1] - REST_WINDOW
+
+
+def _at_rest(result: SimulationResult) -> bool:
+    """Every joint (q3 … q6) slower than REST_SPEED[0] and the COG than REST_SPEED[1] over REST_WINDOW."""
+    recent = _final_rows(result.t)
     joint_speed = float(np.max(np.abs(result.v[recent, 2:])))
     com_speed = float(np.max(np.linalg.norm(result.com_velocity[recent], axis=1)))
     return joint_speed < REST_SPEED[0] and com_speed < REST_SPEED[1]
+
+
+def _landing_checks(robot: Jumpbot, result: SimulationResult, points: dict[str, np.ndarray]) -> dict:
+    """The five conditions of ``landed`` (module doc), name → bool."""
+    liftoff = result.first_event("liftoff")
+    lower = np.asarray(robot.air.model.lowerPositionLimit)[3:6] - LIMIT_TOLERANCE
+    upper = np.asarray(robot.air.model.upperPositionLimit)[3:6] + LIMIT_TOLERANCE
+    joints = result.q[:, 3:6]
+    return {
+        "touched_down": liftoff is not None and _after(result, LANDING_EVENTS, liftoff.time) is not None,
+        "no_fall": not result.events_of("fall"),
+        "above_floor": all(bool(np.all(p[:, 1] >= -FLOOR_TOLERANCE)) for p in points.values()),
+        "within_joint_range": bool(np.all((joints >= lower) & (joints <= upper))),
+        "standing": str(result.phase[-1]) in STANDING_PHASES and _at_rest(result),
+    }
+
+
+def _zmp_margin(result: SimulationResult, polygons: np.ndarray) -> float | None:
+    """Smallest ZMP margin (m) over the last REST_WINDOW's rows with a support and a ZMP; None if none."""
+    rows = _final_rows(result.t) & np.all(np.isfinite(polygons), axis=1) & np.isfinite(result.zmp)
+    if not np.any(rows):
+        return None
+    lo, hi, zmp = polygons[rows, 0], polygons[rows, 1], result.zmp[rows]
+    margins = np.where(hi == lo, 0.0, np.minimum(zmp - lo, hi - zmp))
+    return float(np.min(margins))
+
+
+def _contact_figures(robot: Jumpbot, result: SimulationResult, liftoff_time: float | None) -> dict:
+    """landed, landing_checks and the figures of the phases, the support, the heel and the final stance."""
+    points = _named_points(robot, result.q)
+    tip_x, heel_x = points["foot_tip"][:, 0], points["heel"][:, 0]
+    checks = _landing_checks(robot, result, points)
+    final_phase = str(result.phase[-1])
+    polygons = support_polygons(result.phase, tip_x, heel_x)
+    polygon = polygons[-1] if np.all(np.isfinite(polygons[-1])) else None
+    heel_strike = _after(result, ("heel_strike",), -math.inf if liftoff_time is None else liftoff_time)
+    window_start = float(result.t[-1]) - REST_WINDOW
+    hold = held_mean(result.t, np.abs(result.tau), window_start)
+    return {
+        "landed": all(checks.values()),
+        "landing_checks": checks,
+        "phases": [{"phase": p, "start_s": t0, "end_s": t1} for p, t0, t1 in result.phase_intervals()],
+        "final_phase": final_phase,
+        "finish": _FINISH.get(Phase(final_phase), final_phase),
+        "support_polygon_m": [float(x) for x in polygon] if polygon is not None else None,
+        "zmp_margin_m": _zmp_margin(result, polygons) if checks["standing"] else None,
+        "hold_torque_Nm": dict(zip(ACTUATED_JOINTS, map(float, hold), strict=True)),
+        "heel_strike_time_s": heel_strike.time if heel_strike is not None else None,
+        "max_heel_force_N": float(np.max(result.heel_force[:, 1], initial=0.0)),
+    }
 
 
 def _tracking_error(plan: PushOffPlan, result: SimulationResult, liftoff_time: float | None) -> TrackingError:
@@ -185,7 +290,6 @@ def summarize(
     load = result.grf[:, 1]
     loaded = (result.phase != Phase.AIR) & (load > FRICTION_LOAD_SHARE * robot.mass * g)
     friction_ratio = float(np.max(np.abs(result.grf[loaded, 0]) / load[loaded])) if np.any(loaded) else 0.0
-    fell = bool(result.events_of("fall"))
     return JumpMetrics(
         target_height_m=plan.target.height,
         push_off_duration_s=plan.duration,
@@ -208,12 +312,12 @@ def summarize(
         max_friction_ratio=friction_ratio,
         friction_coefficient=friction_coefficient,
         com_drift_x_m=float(np.max(np.abs(result.com[:, 0] - result.com[0, 0]))),
-        landed=_landed(result, flight["touchdown_time_s"] is not None, fell),
-        fell=fell,
+        fell=bool(result.events_of("fall")),
+        **_contact_figures(robot, result, flight["liftoff_time_s"]),
         end_time_s=float(t[-1]),
         events=result.events_json(),
         wall_time_s=wall_time,
         real_time_factor=float(t[-1] / wall_time) if wall_time and wall_time > 0 else None,
         actuators=robot.actuators.kind,
-        motors=motor_metrics(robot, result, flight["liftoff_time_s"]),
+        motors=motor_metrics(robot, result, flight["liftoff_time_s"], hold_window=REST_WINDOW),
     )

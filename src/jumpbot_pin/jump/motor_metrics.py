@@ -15,7 +15,7 @@ from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot
 from ..motors import ThermalModel
 from ..simulation.result import SimulationResult
 
-__all__ = ["MotorMetrics", "motor_metrics"]
+__all__ = ["MotorMetrics", "held_mean", "motor_metrics"]
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,8 @@ class MotorMetrics:
         final_current_A: |i| at the end of the run (the current the final stance takes to hold).
         hold_time_s: how long that stance can still be held, from the run's end, before the first winding
             reaches its maximum temperature (inf: for ever).
+        hold_current_A: mean |i| over the run's final window (``hold_window``, the window in which
+            :func:`~jumpbot_pin.jump.metrics.summarize` judges the final stance; time average, held values).
     """
 
     peak_current_A: dict[str, float]
@@ -41,16 +43,37 @@ class MotorMetrics:
     supply_energy_J: float
     final_current_A: dict[str, float]
     hold_time_s: float
+    hold_current_A: dict[str, float]
 
 
 def _per_joint(values) -> dict[str, float]:
     return dict(zip(ACTUATED_JOINTS, map(float, values), strict=True))
 
 
+def held_mean(t, values, start: float) -> np.ndarray:
+    """Time average over [start, t[-1]] of ``values`` (N, m) held from each row to the next; (m,).
+
+    Row k counts for the part of [t_k, t_k+1] after ``start`` (s); a run shorter than the window counts
+    whole. When that span has no length (one row, or ``start`` at the end) it is the last row's values.
+    """
+    t = np.asarray(t, dtype=float)
+    values = np.asarray(values, dtype=float)
+    begin = np.maximum(t, start)
+    end = np.maximum(np.append(t[1:], t[-1]), start)
+    weight = end - begin
+    total = float(np.sum(weight))
+    if total <= 0.0:
+        return values[-1].copy()
+    return np.sum(weight[:, None] * values, axis=0) / total
+
+
 def motor_metrics(
-    robot: Jumpbot, result: SimulationResult, liftoff_time: float | None
+    robot: Jumpbot, result: SimulationResult, liftoff_time: float | None, *, hold_window: float
 ) -> MotorMetrics | None:
-    """The :class:`MotorMetrics` of a run, or None for ideal actuators (no electrical model)."""
+    """The :class:`MotorMetrics` of a run, or None for ideal actuators (no electrical model).
+
+    ``hold_window`` (s): the final span over which ``hold_current_A`` is averaged.
+    """
     signals = robot.actuators.signals(result.tau, result.v[:, 3:])
     if signals is None:
         return None
@@ -74,4 +97,5 @@ def motor_metrics(
         supply_energy_J=float(np.sum(supply * dt)),
         final_current_A=_per_joint(np.abs(signals.current[-1])),
         hold_time_s=float(hold),
+        hold_current_A=_per_joint(held_mean(t, np.abs(signals.current), float(t[-1]) - hold_window)),
     )

@@ -15,7 +15,8 @@ from ..simulation.result import SimulationResult
 
 __all__ = ["CSV_HEADER", "MOTOR_COLUMNS", "write_csv", "write_summary"]
 
-#: Columns of ``trajectory.csv``: time, phase, q1..q6, v1..v6, torques, reaction, COG, its velocity, ZMP.
+#: Columns of ``trajectory.csv``: time, phase, q1..q6, v1..v6, torques, the floor's total force on the foot,
+#: COG, its velocity, ZMP, then the part of the floor's force on the heel (the tip's: grf − heel), N.
 CSV_HEADER = (
     ["t_s", "phase"]
     + [f"q{i}" for i in range(1, 7)]
@@ -31,6 +32,8 @@ CSV_HEADER = (
         "com_vx_mps",
         "com_vz_mps",
         "zmp_x_m",
+        "heel_force_x_N",
+        "heel_force_z_N",
     ]
 )
 
@@ -56,7 +59,16 @@ def write_csv(
         if run_id is not None:
             fh.write(f"# run_id: {run_id}\n")
         writer = csv.writer(fh)
-        columns = [result.q, result.v, result.tau, result.grf, result.com, result.com_velocity, result.zmp]
+        columns = [
+            result.q,
+            result.v,
+            result.tau,
+            result.grf,
+            result.com,
+            result.com_velocity,
+            result.zmp,
+            result.heel_force,
+        ]
         header = list(CSV_HEADER)
         if motors is not None:
             columns += [motors.current, motors.voltage, motors.power, motors.copper_loss]

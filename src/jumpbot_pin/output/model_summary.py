@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..description import JUMPBOT_LINKS
+from ..dynamics.foot_contact import FloorContacts
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot
 
 __all__ = ["flat_foot_angle", "standing_pose", "link_table", "model_summary", "actuator_table"]
@@ -20,13 +21,8 @@ def standing_pose(robot: Jumpbot) -> np.ndarray:
 
 
 def flat_foot_angle(robot: Jumpbot) -> float:
-    """q3 at which the heel is on the floor (the heel lies below the tip-to-ankle line)."""
-    fid = robot.ground.frame_id("heel")
-    placement = robot.ground.model.frames[fid].placement.translation
-    along, perp = placement[0], placement[2]
-    # Heel at (along, perp) in the foot frame; rotating the foot by q3 puts it at height
-    # along cos q3 − perp sin q3 (foot frame x up at q3 = 0, z backwards): zero when tan q3 = along / perp.
-    return float(np.arctan2(along, perp))
+    """q3 (rad) at which the heel is on the floor, level with the tip: the floor contacts' ``flat_angle``."""
+    return float(FloorContacts(robot.air.model, 0.0).flat_angle)
 
 
 def link_table(robot: Jumpbot) -> list[dict]:

@@ -6,12 +6,33 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Jumpbot, Phase
+from .plots import PHASE_LABELS, PHASE_LINE_COLOURS
 
-__all__ = ["motor_figure"]
+__all__ = ["motor_figure", "operating_groups"]
+
+_PUSH_OFF_COLOUR = "#c0392b"
+
+
+def operating_groups(result) -> list[tuple[str, str, np.ndarray]]:
+    """The log's rows in groups (label, colour, (N,) bool mask): the push-off, then each later phase.
+
+    The push-off is every row before the first row in the air; the rows after it go by phase (in
+    :class:`~jumpbot_pin.dynamics.phase.Phase` order), so the flight and each landing phase get their colour.
+    Groups without rows are left out.
+    """
+    phase = np.asarray(result.phase).astype(str)
+    air = np.flatnonzero(phase == Phase.AIR)
+    first_air = int(air[0]) if air.size else len(phase)
+    later = np.arange(len(phase)) >= first_air
+    groups = [("push-off", _PUSH_OFF_COLOUR, ~later)]
+    for p in Phase:
+        label = "flight (air)" if p is Phase.AIR else f"after lift-off: {PHASE_LABELS[p.value]}"
+        groups.append((label, PHASE_LINE_COLOURS[p.value], later & (phase == p.value)))
+    return [group for group in groups if np.any(group[2])]
 
 
 def motor_figure(robot: Jumpbot, result):
-    """Torque against speed per joint: the log's points (push-off, flight, landing) over the envelope.
+    """Torque against speed per joint: the log's points (push-off, then by phase) over the envelope.
 
     The envelope τ_min(ω) … τ_max(ω) is shaded; the band of the motor's maximum continuous current (the
     torque it can give for ever without overheating, at the joint) is the darker strip around τ = 0.
@@ -22,10 +43,7 @@ def motor_figure(robot: Jumpbot, result):
         return None
     omega = result.v[:, 3:]
     tau = result.tau
-    air = result.phase == Phase.AIR
-    liftoff = np.flatnonzero(air)
-    first_air = int(liftoff[0]) if liftoff.size else len(result.t)
-    stage = np.where(np.arange(len(result.t)) < first_air, 0, np.where(air, 1, 2))
+    groups = operating_groups(result)
     fig, axes = plt.subplots(1, 3, figsize=(13, 4.2), sharey=True)
     for j, ax in enumerate(axes):
         p = actuators.parameters[j]
@@ -41,10 +59,7 @@ def motor_figure(robot: Jumpbot, result):
             p.gear_ratio * p.gear_efficiency * p.motor.torque_constant * p.motor.max_continuous_current
         )
         ax.fill_between(speeds, -continuous, continuous, color="#b8cbe6", label="continuous current")
-        for k, (label, colour) in enumerate(
-            (("push-off", "#c0392b"), ("flight", "#7f8c8d"), ("landing", "#27ae60"))
-        ):
-            rows = stage == k
+        for label, colour, rows in groups:
             ax.plot(omega[rows, j], tau[rows, j], ".", ms=2.5, color=colour, label=label)
         ax.axhline(0, color="k", lw=0.5)
         ax.axvline(0, color="k", lw=0.5)

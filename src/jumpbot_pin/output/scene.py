@@ -5,8 +5,13 @@ Besides the robot (its URDF visuals, through :class:`pinocchio.visualize.Meshcat
 - the floor: a thin grey box whose top face is the plane z = 0;
 - the COG: a sphere, green while the foot is on the ground and magenta in the air (the phase), and the
   whole COG path of a result as a dark line;
-- the ground reaction force: an arrow (shaft and cone) from the foot tip, ``force_scale`` metres per
-  newton (default 1 N → 5 mm), hidden in the air;
+- the ground reaction force: an arrow (shaft and cone), the total force of the floor on the foot, drawn
+  from the centre of pressure on the floor (the ZMP: the foot tip when the heel carries none, the heel when
+  it carries all), ``force_scale`` metres per newton (default 1 N → 5 mm), hidden in the air;
+- the heel contact: a sphere at the heel, yellow (``HEEL_LOADED_COLOUR``) while the heel carries load (its
+  normal force above ``HEEL_LOAD``), grey otherwise (``heel/loaded``, ``heel/free``);
+- the support polygon: a yellow strip over the floor's front edge from the heel to the tip
+  (``support``), shown while the foot lies flat ("flat", "flat_slide");
 - a side camera looking at the x–z plane from the robot's right side (from −y towards +y): x to the
   right, z up.
 
@@ -26,16 +31,34 @@ import pinocchio as pin
 
 from ..checks import as_positive, as_vector
 from ..description import DEFAULT_URDF
+from ..dynamics.phase import Phase
 from ..errors import InvalidArgumentError, ViewerError
 from .meshcat_lib import AnimationFrameVisualizer, MeshcatVisualizer, mg
 from .track import Track
 
-__all__ = ["AIR_COLOUR", "GROUND_COLOUR", "ROOT", "Scene", "load_visual_model"]
+__all__ = [
+    "AIR_COLOUR",
+    "GROUND_COLOUR",
+    "HEEL_FREE_COLOUR",
+    "HEEL_LOAD",
+    "HEEL_LOADED_COLOUR",
+    "ROOT",
+    "SUPPORT_COLOUR",
+    "Scene",
+    "load_visual_model",
+]
 
-#: COG marker colour (rgb, 0..1) while the foot tip is on the ground.
+#: COG marker colour (rgb, 0..1) while the foot is on the floor (every phase but "air").
 GROUND_COLOUR = (0.10, 0.70, 0.20)
 #: COG marker colour (rgb, 0..1) in the air.
 AIR_COLOUR = (0.85, 0.10, 0.75)
+#: Heel marker colour (rgb, 0..1) while the heel carries load, and the support polygon's.
+HEEL_LOADED_COLOUR = (0.95, 0.85, 0.15)
+SUPPORT_COLOUR = HEEL_LOADED_COLOUR
+#: Heel marker colour (rgb, 0..1) while it carries none.
+HEEL_FREE_COLOUR = (0.45, 0.45, 0.47)
+#: N: the heel carries load when the floor's normal force on it is above this.
+HEEL_LOAD = 1e-6
 #: The node under ``/meshcat`` that holds the whole scene (the robot is at ``ROOT/robot``).
 ROOT = "jumpbot"
 
@@ -45,11 +68,15 @@ _TRACE_COLOUR = (0.15, 0.15, 0.15)
 _BACKGROUND = ((1.0, 1.0, 1.0), (0.86, 0.88, 0.90))  # top, bottom
 
 _COG_RADIUS = 0.022
+_HEEL_RADIUS = 0.013
+_FLOOR_DEPTH, _FLOOR_THICKNESS = 0.2, 0.01  # y and z size of the floor box, m
+_SUPPORT_DEPTH, _SUPPORT_THICKNESS = 0.212, 0.014  # a little larger: it shows over the floor's edge, m
 _SHAFT_RADIUS = 0.008
 _HEAD_RADIUS = 0.018
 _HEAD_LENGTH = 0.045
 _FIELD_OF_VIEW = 30.0  # vertical, degrees
 _FRONT = -0.05  # y of the markers, in front of the robot's links (as seen by the side camera), m
+_HEEL_FRONT = -0.12  # y of the heel markers, in front of the support strip too, m
 _ASPECT = 16.0 / 9.0  # assumed page aspect when framing the camera
 
 
@@ -74,6 +101,19 @@ def _translation(x: float, y: float, z: float) -> np.ndarray:
     matrix = np.eye(4)
     matrix[:3, 3] = (x, y, z)
     return matrix
+
+
+def _centre_of_pressure(tip, heel, grf, heel_force) -> np.ndarray:
+    """World (x, z) on the floor where the total force acts: the normal forces' centre (the ZMP), m.
+
+    The tip when the heel carries no load (or when the total carries none), the heel when it carries all.
+    """
+    total = float(grf[1])
+    on_heel = float(heel_force[1])
+    if on_heel <= HEEL_LOAD or total <= HEEL_LOAD:
+        return np.array([tip[0], tip[1]], dtype=float)
+    share = min(on_heel / total, 1.0)
+    return (1.0 - share) * np.asarray(tip, dtype=float) + share * np.asarray(heel, dtype=float)
 
 
 def _y_to_direction(angle: float) -> np.ndarray:
@@ -140,6 +180,7 @@ class Scene:
             self.visualizer.getViewerNodeName(obj, pin.GeometryType.VISUAL)
             for obj in visual_model.geometryObjects
         ]
+        self._heel_frame = self._model.getFrameId("heel")
         self._draw_static()
 
     def _draw_static(self) -> None:
@@ -149,9 +190,20 @@ class Scene:
         vis["/Background"].set_property("top_color", list(_BACKGROUND[0]))
         vis["/Background"].set_property("bottom_color", list(_BACKGROUND[1]))
         root = vis[ROOT]
-        root["floor"].set_object(mg.Box([1.0, 0.2, 0.01]), mg.MeshLambertMaterial(color=_hex(_FLOOR_COLOUR)))
+        root["floor"].set_object(
+            mg.Box([1.0, _FLOOR_DEPTH, _FLOOR_THICKNESS]), mg.MeshLambertMaterial(color=_hex(_FLOOR_COLOUR))
+        )
         for name, colour in (("ground", GROUND_COLOUR), ("air", AIR_COLOUR)):
             root[f"cog/{name}"].set_object(mg.Sphere(_COG_RADIUS), mg.MeshLambertMaterial(color=_hex(colour)))
+        for name, colour in (("loaded", HEEL_LOADED_COLOUR), ("free", HEEL_FREE_COLOUR)):
+            root[f"heel/{name}"].set_object(
+                mg.Sphere(_HEEL_RADIUS), mg.MeshLambertMaterial(color=_hex(colour))
+            )
+        root["support"].set_object(
+            mg.Box([1.0, _SUPPORT_DEPTH, _SUPPORT_THICKNESS]),
+            mg.MeshLambertMaterial(color=_hex(SUPPORT_COLOUR)),
+        )
+        _Target(root["support"]).visible(False)
         material = mg.MeshLambertMaterial(color=_hex(_FORCE_COLOUR))
         root["grf/shaft"].set_object(mg.Cylinder(1.0, _SHAFT_RADIUS), material)
         root["grf/head"].set_object(
@@ -162,7 +214,7 @@ class Scene:
 
     def _set_floor(self, x_min: float, x_max: float) -> None:
         width = x_max - x_min
-        matrix = _translation(0.5 * (x_min + x_max), 0.0, -0.005)
+        matrix = _translation(0.5 * (x_min + x_max), 0.0, -0.5 * _FLOOR_THICKNESS)
         _Target(self.vis[ROOT]["floor"]).place(matrix, (width, 1.0, 1.0))
 
     def set_side_camera(self, target=(0.0, 0.5), height: float = 1.3) -> None:
@@ -213,11 +265,16 @@ class Scene:
             mg.Line(mg.PointsGeometry(points), mg.LineBasicMaterial(color=_hex(_TRACE_COLOUR)))
         )
 
-    def draw(self, node, q: np.ndarray, com: np.ndarray, grf: np.ndarray, air: bool) -> None:
-        """Pose the robot at air configuration ``q`` with its COG ``com`` and ground reaction ``grf``.
+    def draw(
+        self, node, q: np.ndarray, com: np.ndarray, grf: np.ndarray, phase: str, heel_force=(0.0, 0.0)
+    ) -> None:
+        """Pose the robot at air configuration ``q`` with its COG ``com`` and the floor's forces.
 
-        Draws into ``node``: the visualizer, or a frame of an animation of it. The COG marker takes the
-        phase's colour (``air``) and the force arrow is hidden when the force is (near) zero.
+        Draws into ``node``: the visualizer, or a frame of an animation of it. ``grf`` (2,) N is the total
+        force on the foot, ``heel_force`` (2,) N its part on the heel; ``phase`` a Phase value. The COG marker
+        takes the colour of the air or of the floor, the force arrow starts at the centre of pressure and is
+        hidden when the force is (near) zero, the heel marker lights while the heel carries load, and the
+        support polygon shows while the foot is flat.
         """
         target = _Target(node)
         pin.forwardKinematics(self._model, self._data, q)
@@ -225,15 +282,35 @@ class Scene:
         for gid, name in enumerate(self._names):
             target[name].place(self._visual_data.oMg[gid].homogeneous)
         root = target[ROOT]
+        air = phase == Phase.AIR
         cog = _translation(com[0], _FRONT, com[1])
         for name, on in (("ground", not air), ("air", air)):
             root[f"cog/{name}"].visible(on)
             root[f"cog/{name}"].place(cog)
-        self._draw_force(root, np.array([q[0], _FRONT, q[1]]), grf)
+        heel = pin.updateFramePlacement(self._model, self._data, self._heel_frame).translation
+        tip = np.array([q[0], q[1]])
+        heel_force = np.asarray(heel_force, dtype=float)
+        loaded = bool(heel_force[1] > HEEL_LOAD)
+        for name, on in (("loaded", loaded), ("free", not loaded)):
+            root[f"heel/{name}"].visible(on)
+            root[f"heel/{name}"].place(_translation(heel[0], _HEEL_FRONT, heel[2]))
+        self._draw_support(root, Phase(phase).foot_flat, tip[0], float(heel[0]))
+        origin = _centre_of_pressure(tip, np.array([heel[0], heel[2]]), np.asarray(grf, float), heel_force)
+        self._draw_force(root, np.array([origin[0], _FRONT, origin[1]]), grf)
 
     def draw_sample(self, node, track: Track, i: int) -> None:
         """:meth:`draw` sample ``i`` of ``track``."""
-        self.draw(node, track.q[i], track.com[i], track.grf[i], bool(track.air[i]))
+        self.draw(node, track.q[i], track.com[i], track.grf[i], str(track.phase[i]), track.heel_force[i])
+
+    @staticmethod
+    def _draw_support(root: _Target, flat: bool, tip_x: float, heel_x: float) -> None:
+        """The support polygon [heel, tip] as a strip over the floor's edge, shown while the foot is flat."""
+        length = abs(tip_x - heel_x)
+        shown = flat and length > 1e-6
+        root["support"].visible(shown)
+        if shown:
+            matrix = _translation(0.5 * (tip_x + heel_x), 0.0, -0.5 * _FLOOR_THICKNESS)
+            root["support"].place(matrix, (length, 1.0, 1.0))
 
     def _draw_force(self, root: _Target, tip: np.ndarray, grf: np.ndarray) -> None:
         magnitude = float(np.hypot(grf[0], grf[1]))

@@ -1,7 +1,10 @@
 """The animation track of a result: the fields the viewer draws, checked, and the samples shown per frame.
 
-A result is any object with the fields of a simulation result: ``t`` (N,) s, ``phase`` (N,) strings
-"ground"/"air", ``q`` (N, 6) air coordinates, ``com`` (N, 2) world (x, z) m, ``grf`` (N, 2) (Fx, Fz) N.
+A result is any object with the fields of a simulation result: ``t`` (N,) s, ``phase`` (N,) strings (the
+values of :class:`~jumpbot_pin.dynamics.phase.Phase`: "ground", "air", "flat", "heel", "tip_slide",
+"heel_slide", "flat_slide"), ``q`` (N, 6) air coordinates, ``com`` (N, 2) world (x, z) m, ``grf`` (N, 2)
+(Fx, Fz) N (the total on the foot) and, optionally, ``heel_force`` (N, 2) N (the part on the heel; zeros when
+the result has none or it is None).
 """
 
 from __future__ import annotations
@@ -12,20 +15,26 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.phase import Phase
 from ..errors import InvalidArgumentError
 
-__all__ = ["Track"]
+__all__ = ["PHASES", "Track"]
+
+#: The phase values a track accepts.
+PHASES = tuple(p.value for p in Phase)
 
 
 @dataclass(frozen=True)
 class Track:
     """The fields of a result the viewer needs, checked and copied."""
 
-    t: np.ndarray  # (N,)
-    q: np.ndarray  # (N, 6)
-    com: np.ndarray  # (N, 2)
-    grf: np.ndarray  # (N, 2)
+    t: np.ndarray  # (N,) s
+    q: np.ndarray  # (N, 6) m, rad
+    com: np.ndarray  # (N, 2) m
+    grf: np.ndarray  # (N, 2) N, total on the foot
     air: np.ndarray  # (N,) bool
+    phase: np.ndarray  # (N,) str, Phase values
+    heel_force: np.ndarray  # (N, 2) N, the part of grf on the heel
 
     @classmethod
     def of(cls, result: Any) -> Track:
@@ -47,12 +56,14 @@ class Track:
         phase = np.asarray(fields["phase"]).astype(str)
         if phase.shape != (n,):
             raise InvalidArgumentError("result.phase", f"expected shape ({n},), got {phase.shape}", phase)
-        unknown = sorted(set(phase.tolist()) - {"ground", "air"})
+        unknown = sorted(set(phase.tolist()) - set(PHASES))
         if unknown:
             raise InvalidArgumentError(
-                "result.phase", f"unknown phases {unknown} (expected ground/air)", phase
+                "result.phase", f"unknown phases {unknown} (expected one of {'/'.join(PHASES)})", phase
             )
-        return cls(t=t, q=q, com=com, grf=grf, air=phase == "air")
+        heel = getattr(result, "heel_force", None)
+        heel = np.zeros((n, 2)) if heel is None else _finite(heel, "result.heel_force", shape=(n, 2))
+        return cls(t=t, q=q, com=com, grf=grf, air=phase == "air", phase=phase, heel_force=heel)
 
     def frames(self, fps: float, speed: float) -> np.ndarray:
         """Sample indices shown at ``fps`` frames per second of wall time, sim time running ``speed`` × wall.

@@ -4,7 +4,7 @@ Built on meshcat 0.3.2 and :class:`pinocchio.visualize.MeshcatVisualizer`. This 
 the work is done by
 
 - :mod:`~jumpbot_pin.output.scene`: what is drawn and where (robot, floor, COG marker and path, ground
-  reaction arrow, side camera);
+  reaction arrow, heel contact marker, support polygon, side camera);
 - :mod:`~jumpbot_pin.output.track`: the checked fields of a result and the samples shown per frame;
 - :mod:`~jumpbot_pin.output.meshcat_transport`: the MeshCat server process and the connection to it;
 - :mod:`~jumpbot_pin.output.scene_mirror`: the scene kept in this process and the offline page.
@@ -17,7 +17,9 @@ Two ways to use it:
   embedded, works offline, needs no server and starts no process).
 
 A result is any object with the fields of a simulation result: ``t`` (N,) s, ``phase`` (N,) strings
-"ground"/"air", ``q`` (N, 6) air coordinates, ``com`` (N, 2) world (x, z) m, ``grf`` (N, 2) (Fx, Fz) N.
+(Phase values: "ground", "air", "flat", "heel", …), ``q`` (N, 6) air coordinates, ``com`` (N, 2) world
+(x, z) m, ``grf`` (N, 2) (Fx, Fz) N and optionally ``heel_force`` (N, 2) N (see
+:mod:`~jumpbot_pin.output.track`).
 
 Every exchange with a server has a timeout (:class:`~jumpbot_pin.errors.ViewerError` when it expires).
 """
@@ -36,13 +38,13 @@ from ..errors import InvalidArgumentError, ViewerError
 from .meshcat_lib import Animation, meshcat
 from .meshcat_transport import open_window
 from .scene import AIR_COLOUR, GROUND_COLOUR, Scene, load_visual_model
-from .track import Track
+from .track import PHASES, Track
 
 __all__ = ["AIR_COLOUR", "GROUND_COLOUR", "JumpViewer", "ViewerError", "record_html"]
 
 
 class JumpViewer:
-    """The robot, the floor, its COG and the ground reaction force in MeshCat.
+    """The robot, the floor, its COG, the ground reaction force, the heel contact and the support polygon.
 
     Args:
         robot: a :class:`~jumpbot_pin.robot.Jumpbot` (``jumpbot_pin.load()``).
@@ -137,13 +139,21 @@ class JumpViewer:
         """Draw a COG path, (N, 2) world (x, z) in m, as a line in the plane y = 0."""
         self._scene.draw_trace(com)
 
-    def show(self, q, *, grf=(0.0, 0.0), phase: str = "ground") -> None:
-        """Show the robot at an air configuration q (6,), with its COG and a ground reaction (2,) N."""
+    def show(self, q, *, grf=(0.0, 0.0), phase: str = "ground", heel_force=(0.0, 0.0)) -> None:
+        """Show the robot at an air configuration q (6,), with its COG and the floor's forces.
+
+        Args:
+            q: (6,) air coordinates (m, rad).
+            grf: (2,) total force of the floor on the foot (Fx, Fz), N.
+            phase: a :class:`~jumpbot_pin.dynamics.phase.Phase` value ("ground", "air", "flat", …).
+            heel_force: (2,) the part of ``grf`` on the heel, N (the heel marker lights when Fz > 0).
+        """
         q = as_vector(q, 6, "q")
         grf = as_vector(grf, 2, "grf")
-        if phase not in ("ground", "air"):
-            raise InvalidArgumentError("phase", "expected 'ground' or 'air'", phase)
-        self._scene.draw(self.meshcat, q, self.robot.air.com(q), grf, phase == "air")
+        heel_force = as_vector(heel_force, 2, "heel_force")
+        if phase not in PHASES:
+            raise InvalidArgumentError("phase", f"expected one of {', '.join(PHASES)}", phase)
+        self._scene.draw(self.meshcat, q, self.robot.air.com(q), grf, str(phase), heel_force)
 
     def _prepare(self, result, speed, fps) -> tuple[Track, float, float]:
         """Checked (track, speed, fps) of a result; frames the camera on it and draws its COG path."""
