@@ -409,15 +409,19 @@ class FloorContacts:
         *,
         exclude: ContactMode | None = None,
         phase: Phase | None = None,
+        lift: str | None = None,
     ) -> ContactSolution:
         """The consistent mode of the state (q, q̇) whose free acceleration is ABA(q, q̇, τ), and its solve.
 
         ``exclude``: a mode whose constraint has just been found violated (it is taken again only if no other
-        mode is consistent); ``phase``: only the modes of that phase. Returns the least violating mode when
-        none is consistent.
+        mode is consistent); ``phase``: only the modes of that phase; ``lift``: a point whose normal force has
+        just reached zero: the modes where it leaves the floor are tried first (where friction admits both
+        a slide and a lift, it lifts). Returns the least violating mode when none is consistent.
         """
         minv = pin.computeMinverse(self.model, self.data, q)
         modes = self.candidates(q, v, impact=False)
+        if lift is not None:
+            modes.sort(key=lambda mode: mode.point(lift).down)
         if phase is not None:
             modes = [mode for mode in modes if mode.phase == phase] or modes
         return self._first(modes, q, v, free_acceleration, minv, False, exclude)

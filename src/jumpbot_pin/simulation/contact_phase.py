@@ -17,7 +17,8 @@ value is > 0 while nothing happens, and each guard's reset is the :class:`~.cont
 
     a held point      normal force F_z + ε                             it leaves the floor
     a sticking point  μ F_z − |F_x| + ε (the flat foot: on the sums)   it starts to slide
-    a sliding point   s · (its slip velocity)                          it stops sliding (sticks or reverses)
+    a sliding point   s · (its slip velocity)                          it stops sliding (sticks or reverses);
+                                                                       latched at 0 when a slide starts
     a free point      its height z                                     it strikes the floor (an impact)
     an engaged stop   the stop's inward force + ε                      the joint leaves the stop
     a free stop       q_k − lower, upper − q_k                         the joint strikes its stop (an impact)
@@ -158,7 +159,8 @@ class ContactGuards(GuardFamily):
     Args:
         phase: the phase (``mode``, ``air_state``, ``contact_forces``).
         floor: the floor's contacts (geometry, μ, stops).
-        switch: the contact switch; called as ``switch(phase, release, t, y, dy, log, …)``.
+        switch: the contact switch; called as ``switch(phase, release, t, y, dy, log, …)`` with release False
+            (an impact), True (a held contact's condition fails) or a point's name (its normal force).
     """
 
     needs_derivative = True
@@ -172,12 +174,13 @@ class ContactGuards(GuardFamily):
         self.mu = floor.mu
         release = partial(switch, phase, True)
         impact = partial(switch, phase, False)
+        lift = {name: partial(switch, phase, name) for name in POINTS}
         guards, terms = [], []
         both_stick = mode.tip is PointContact.STICK and mode.heel is PointContact.STICK
         for name in POINTS:
             state = mode.point(name)
             if state.down:
-                guards.append(Guard(f"{name}.normal", EventKind.LIFTOFF, reset=release))
+                guards.append(Guard(f"{name}.normal", EventKind.LIFTOFF, reset=lift[name]))
                 terms.append(("normal", name, 0))
                 if state is PointContact.STICK and not both_stick:
                     guards.append(Guard(f"{name}.friction", EventKind.SLIP, reset=release))
@@ -205,10 +208,11 @@ class ContactGuards(GuardFamily):
         self.guards = tuple(guards)
         self.terms = tuple(terms)
         self.reads_forces = any(term[0] in ("normal", "friction", "stop_force") for term in terms)
-        self.geometric = [j for j, term in enumerate(terms) if term[0] in ("height", "margin")]
+        self.geometric = [j for j, term in enumerate(terms) if term[0] in ("height", "margin", "slip")]
 
     def watch(self, y, values, bad, latch, offset, onsets):
-        """A height or stop margin that is latched (it started at 0) and has gone below −ε fires."""
+        """A height, stop margin or slip velocity that is latched (it started at 0) and has gone below −ε
+        fires (a point let go that sinks; a slide that turns the other way at once)."""
         for j in self.geometric:
             i = offset + j
             if latch[i] and values[i] < -EPSILON:

@@ -129,16 +129,22 @@ class ContactSwitch:
         return self.phases.floor
 
     def __call__(
-        self, phase: HybridPhase, release: bool, t, y, dy, log, *, at_sample: bool, latched: bool, final: bool
+        self, phase: HybridPhase, release, t, y, dy, log, *, at_sample: bool, latched: bool, final: bool
     ) -> Transition:
-        """Switch at the event (t, y) of a guard of ``phase`` (``release``: a held contact's guard)."""
+        """Switch at the event (t, y) of a guard of ``phase``.
+
+        ``release``: False (a point or joint strikes), True (a held contact's condition fails) or the name
+        of a point whose normal force has reached zero (the modes where it lifts are tried first).
+        """
         q, v = phase.air_state(y)
         if not at_sample:  # (at a sample the simulator has logged it, with the torque held before)
             log.row(t, phase.phase, q.copy(), v.copy(), phase.contact_forces(t, y, dy))
+        events = len(log.events)
         target, y_new = self.settle(
             t, phase.mode, q, v, log, release=release, final=final, at_sample=at_sample
         )
-        if target is phase and not release and not final:
+        impacted = len(log.events) > events
+        if target is phase and not release and not final and not impacted:
             # a point (joint) that had just left sinks at once without speed: its release was at the
             # boundary of consistency; the mode it left is not kept (choose again without it)
             q, v = phase.air_state(y)
@@ -239,7 +245,9 @@ class ContactSwitch:
         solution = None
         for _ in range(MAX_CONTROLLER_CALLS):
             free = free_acceleration(self.phases.air, np.concatenate((q, v)))
-            solution = floor.select(q, v, free, exclude=exclude)
+            solution = floor.select(
+                q, v, free, exclude=exclude, lift=release if isinstance(release, str) else None
+            )
             if final or solution.mode.phase == asked:
                 return solution
             if solution.mode.phase in tried:

@@ -4,7 +4,8 @@ For a step t₀ → t₀ + h with dense output y(θ) (θ ∈ [0, 1], 4th order) 
 step end, θ_i is the root of θ ↦ g_i(t₀ + θh, y(θ)) (``brentq``, xtol = rtol = 1e-15); θ_i = 0 when g_i is
 already ≤ 0 at the step start, and θ_i = 1 when the dense output stays above zero (the guard is ≤ 0 only
 at the step end) or the guard's family says the onset belongs to the step end. The event is the earliest
-θ; every guard within ``SAME_TIME`` of it fires with it. A guard ≤ 0 at the step start (latched: a point
+θ; every guard within ``SAME_TIME`` of it fires with it; :func:`refine` then finds the first root again
+on the 5th-order solution the event state is computed with. A guard ≤ 0 at the step start (latched: a point
 that has just left the floor) that rises above zero within the step and comes back is located where it comes
 back (the first positive point of a scan of the dense output brackets the root).
 """
@@ -16,7 +17,7 @@ from scipy.optimize import brentq
 
 from .phases import HybridPhase
 
-__all__ = ["SAME_TIME", "locate"]
+__all__ = ["SAME_TIME", "locate", "refine"]
 
 #: s; events this close are handled together.
 SAME_TIME = 1e-12
@@ -83,4 +84,28 @@ def _right_of_jump(value, i: int, theta: float) -> float:
         if theta >= 1.0 or value(theta, i) <= 0.0:
             return theta
         theta = float(np.nextafter(theta, 2.0))
+    return theta
+
+
+def refine(
+    phase: HybridPhase, t0: float, y0: np.ndarray, h: float, k1: np.ndarray, theta: float, i: int
+) -> float:
+    """θ of guard i's root found again on the 5th-order solution (the state the event is taken at).
+
+    The dense output is 4th order: its root can leave the recomputed state a little past the guard (a
+    force of −1e-7 N where the guard is at −ε). Brent's method on θ ↦ g_i(y(t0 + θh)) with y the
+    Runge–Kutta solution over θh, in a bracket of 1e-3 around θ; θ unchanged if that bracket has no sign
+    change. (Each evaluation is one step of the stepper: its stages are overwritten.)
+    """
+    stepper = phase.stepper
+
+    def value(theta_: float) -> float:
+        return phase.guard_value(i, t0 + theta_ * h, stepper.solution(t0, y0, theta_ * h, k1))
+
+    low, high = max(theta - 1e-3, 0.0), min(theta + 1e-3, 1.0)
+    try:
+        if value(low) > 0.0 >= value(high):
+            return brentq(value, low, high, xtol=1e-15, rtol=1e-15, maxiter=100)
+    except ValueError:
+        pass
     return theta

@@ -49,7 +49,7 @@ from .actuation import Actuation
 from .contact_switch import PhaseSet
 from .events import EndDetails, EventKind
 from .guards import Guard
-from .location import SAME_TIME, locate
+from .location import SAME_TIME, locate, refine
 from .log import Log
 from .phases import HybridPhase
 from .result import SimulationResult
@@ -235,6 +235,7 @@ class HybridSimulator:
         elif theta <= 0.0:
             t_event, y_event = t, y
         else:
+            theta = refine(self.phase, t, y, hs, k1, theta, first[0])
             t_event = t + theta * hs
             y_event = stepper.solution(t, y, theta * hs, k1)
         if t_event - self.last_event_time <= SAME_TIME:
