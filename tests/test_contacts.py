@@ -343,8 +343,8 @@ def test_random_drops_floor_never_pulls(campaign):
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
-    reason="known limit: near Painlevé's paradox (re40 seed 21, J_z M⁻¹ W_zᵀ → 3e-6) the sliding tip's normal "
-    "force is ill-conditioned; the row before its lift-off has Fz = −1.6e-4 N",
+    reason="known limit: near Painlevé's paradox (re40 seed 21, J_z M⁻¹ W_zᵀ → 3e-6) the sliding tip's normal"
+    " force is ill-conditioned; the row before its lift-off has Fz = −1.6e-4 N",
 )
 def test_random_drops_floor_never_pulls_near_painleve(campaign):
     worst = [_worst_pull(d) for d in finished(campaign) if (d.robot, d.start.seed) in NEAR_PAINLEVE]
