@@ -167,11 +167,11 @@ def test_control_loop_quick_run_and_the_timed_step_is_eq9(robot, rng, capsys):
         acc = pin.aba(robot.ground.model, robot.ground.model.createData(), q[2:], v[2:], np.r_[0.0, tau])
         assert np.allclose(acc[1:], a2c, rtol=1e-8, atol=1e-8), f"push-off q̈2\n{acc[1:]}\n{a2c}"
     # ... and flight on the air model (q1-q3 passive): at its first step the stop quintic starts at the
-    # state itself with the plan's last acceleration, so q̈2c = plan.a[-1, 1:]
+    # state itself with the last ground command's control acceleration, so q̈2c = that a2c
     q = np.r_[0.0, 0.05, q0[2:]]
     v = np.r_[0.1, 2.0, rng.normal(scale=0.5, size=4)]
     tau = controller(plan.duration + 0.01, "air", q, v)
-    expected = _eq9_by_hand(robot.air.model, 3, q, v, plan.a[-1, 1:])
+    expected = _eq9_by_hand(robot.air.model, 3, q, v, a2c)
     assert np.allclose(tau, expected, rtol=1e-10, atol=1e-10), f"flight\n{tau}\n{expected}"
 
     # the benchmark's own check agrees on logged states of every regime, and its bare calls run

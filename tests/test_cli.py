@@ -36,7 +36,7 @@ SUMMARY_KEYS = {
 @pytest.fixture(scope="module")
 def jump_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("jump")
-    code = main(["jump", "--height", "0.08", "--t-final", "1.2", "--out", str(out), "--progress", "off"])
+    code = main(["jump", "--height", "0.08", "--t-final", "1.5", "--out", str(out), "--progress", "off"])
     assert code == 0
     return out
 

@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 
 import jumpbot_pin
 from jumpbot_pin import DescriptionError, InfeasibleJumpError, InvalidArgumentError, simulate
-from jumpbot_pin.control import JumpController
+from jumpbot_pin.control import JumpController, LandingSettings
 from jumpbot_pin.jump import run_jump
 from jumpbot_pin.motors import RE40_FILE, ThermalModel, load_actuator_parameters
 from jumpbot_pin.planning import JumpTarget, plan_push_off
@@ -256,10 +256,19 @@ def test_time_to_reach_a_temperature_agrees_with_the_stepped_model():
 
 
 def test_the_default_jump_reports_hold_current_and_time(re40_robot):
-    motors = run_jump(re40_robot, JumpTarget(height=0.10), t_final=1.2).summary["motors"]
-    assert 10.0 < motors["final_current_A"]["knee"] < 13.0  # the tip-toe stance is expensive
-    assert 10.0 < motors["hold_time_s"] < 40.0
-    assert motors["peak_winding_temperature_C"]["knee"] > motors["peak_winding_temperature_C"]["hip"] > 25.0
+    flat = run_jump(re40_robot, JumpTarget(height=0.10), t_final=1.5).summary
+    tiptoe = run_jump(
+        re40_robot, JumpTarget(height=0.10), t_final=1.2, landing=LandingSettings(finish="tiptoe")
+    )
+    assert flat["finish"] == "flat" and tiptoe.summary["finish"] == "tiptoe"
+    motors, toe = flat["motors"], tiptoe.summary["motors"]
+    continuous = load_actuator_parameters(8.0).motor.max_continuous_current
+    assert max(motors["hold_current_A"].values()) < continuous  # the flat stance can be held for ever
+    assert motors["hold_time_s"] == math.inf
+    assert 10.0 < toe["final_current_A"]["knee"] < 13.0  # the tip-toe stance is expensive
+    assert 10.0 < toe["hold_time_s"] < 40.0
+    assert motors["hold_current_A"]["knee"] < 0.2 * toe["hold_current_A"]["knee"]
+    assert toe["peak_winding_temperature_C"]["knee"] > toe["peak_winding_temperature_C"]["hip"] > 25.0
 
 
 def test_free_flight_with_rotors_conserves_the_energy_that_counts_them(re40_robot):

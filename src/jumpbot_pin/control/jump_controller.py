@@ -76,8 +76,9 @@ class LandingSettings:
         kp_trunk, kd_trunk: trunk angle hold, 1/s², 1/s.
         flight_stop_time: time to bring the joints to rest after lift-off, s (capped to 40 % of the
             predicted flight time).
-        flight_start_from_plan: start the flight's stopping profile from the push-off's final joint
-            accelerations (True) rather than from zero acceleration (a step in the commanded torque).
+        flight_start_from_plan: start the flight's stopping profile from the joint accelerations of the last
+            ground command (True; the push-off's final ones if there was none) rather than from zero
+            acceleration (a step in the commanded torque).
         finish: "flat" (put the heel down and stand on the whole foot) or "tiptoe" (stay on the toe tip).
         flat_margin: in flight (``finish="flat"``) the foot is turned to this angle short of flat, rad:
             the tip touches down first, the heel a little above the floor.
@@ -152,6 +153,7 @@ class _Episode:
     rest_height: float = 0.0
     trunk_hold: float = 0.0
     foot_turn: Quintic | None = None
+    last_a2c: np.ndarray | None = None
     rise: Quintic | None = None
     stand: Quintic | None = None
     stand_start: float = 0.0
@@ -247,7 +249,7 @@ class JumpController:
         if t <= self.plan.duration:
             ep.mode = JumpMode.PUSH_OFF
             d = self._push_off(t)
-            return self.ground_law.tracking_torque(q[2:], v[2:], d[0:3], d[3:6], d[6:9], self.gains)
+            return self._ground_tracking(q, v, d[0:3], d[3:6], d[6:9])
         # Push-off over, foot still loaded: bring the joints to rest; the foot unloads and the robot leaves.
         if ep.stop is None:
             ep.mode = JumpMode.STOP_ON_GROUND
@@ -258,7 +260,14 @@ class JumpController:
                 (self.plan.q[-1, 1:], np.zeros(3), np.zeros(3)),
             )
         qd, vd, ad = ep.stop(t - ep.stop_start)
-        return self.ground_law.tracking_torque(q[2:], v[2:], qd, vd, ad, self.gains)
+        return self._ground_tracking(q, v, qd, vd, ad)
+
+    def _ground_tracking(self, q, v, qd, vd, ad) -> np.ndarray:
+        """Eqs. 9-10 on the ground model; the control acceleration q̈2c is kept (the flight starts from it)."""
+        gains = self.gains
+        a2c = ad + gains.kp * (qd - q[3:]) + gains.kd * (vd - v[3:])
+        self._episode.last_a2c = a2c
+        return self.ground_law.torque(q[2:], v[2:], a2c)
 
     def _flight(self, t, q, v):
         ep = self._episode
@@ -271,7 +280,9 @@ class JumpController:
             flight_time = max(2.0 * vz / self.gravity, 0.05)
             duration = min(self.landing.flight_stop_time, 0.4 * flight_time)
             ep.stop_start = t
-            a0 = self.plan.a[-1, 1:] if self.landing.flight_start_from_plan else np.zeros(3)
+            a0 = np.zeros(3)
+            if self.landing.flight_start_from_plan:  # the joints' accelerations of the last ground command
+                a0 = self.plan.a[-1, 1:] if ep.last_a2c is None else ep.last_a2c
             ep.stop = Quintic.fit(duration, (q[3:], v[3:], a0), (q[3:], np.zeros(3), np.zeros(3)))
             if self.landing.finish == "flat":  # the knee and hip go to the landing pose, the foot turns flat
                 turn = min(self.landing.foot_turn_time, 0.6 * flight_time)

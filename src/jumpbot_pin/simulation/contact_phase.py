@@ -211,8 +211,10 @@ class ContactGuards(GuardFamily):
         self.geometric = [j for j, term in enumerate(terms) if term[0] in ("height", "margin", "slip")]
 
     def watch(self, y, values, bad, latch, offset, onsets):
-        """A height, stop margin or slip velocity that is latched (it started at 0) and has gone below −ε
-        fires (a point let go that sinks; a slide that turns the other way at once)."""
+        """A latched height, stop margin or slip velocity (it started at 0) that has gone below −ε fires.
+
+        (A point let go that sinks; a slide that turns the other way at once.)
+        """
         for j in self.geometric:
             i = offset + j
             if latch[i] and values[i] < -EPSILON:

@@ -105,7 +105,8 @@ def refine(
     low, high = max(theta - 1e-3, 0.0), min(theta + 1e-3, 1.0)
     try:
         if value(low) > 0.0 >= value(high):
-            return brentq(value, low, high, xtol=1e-15, rtol=1e-15, maxiter=100)
+            root = brentq(value, low, high, xtol=1e-15, rtol=1e-15, maxiter=100)
+            return _right_of_jump(lambda x, _: value(x), i, root)
     except ValueError:
         pass
     return theta
