@@ -173,3 +173,17 @@ def test_takeoff_velocity_chooses_the_same_jump_as_its_height(capsys):
     assert main(["plan", "--height", str(1.4**2 / (2 * 9.81))]) == 0
     assert capsys.readouterr().out == by_velocity
     assert main(["plan", "--takeoff-velocity", "1.4", "--height", "0.1"]) == 2
+
+
+def test_finish_tiptoe_keeps_the_toe_stance(tmp_path):
+    from jumpbot_pin.cli import FINISH_CHOICES
+    from jumpbot_pin.control.jump_controller import FINISHES
+
+    assert FINISH_CHOICES == FINISHES
+    out = tmp_path / "tiptoe"
+    code = main(["jump", "--finish", "tiptoe", "--actuator", "ideal", "--t-final", "1.0", "--out", str(out)])
+    assert code == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["finish"] == "tiptoe" and summary["final_phase"] == "ground"
+    assert [e["kind"] for e in summary["events"]][:2] == ["liftoff", "touchdown"]
+    assert not [e for e in summary["events"] if e["kind"] == "heel_strike"]

@@ -89,6 +89,9 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
 #: The longest a simulation may run on the command line unless told otherwise, s of wall-clock time.
 DEFAULT_MAX_WALL_TIME = 600.0
 
+#: How a landing may end (``control.jump_controller.FINISHES``, not imported: ``--help`` stays fast; tested).
+FINISH_CHOICES = ("flat", "tiptoe")
+
 #: The actuator model the command line uses unless told otherwise.
 DEFAULT_ACTUATORS = "re40"
 
@@ -140,6 +143,13 @@ def get_argument_parser() -> argparse.ArgumentParser:
     _add_actuator_arguments(jump)
     jump.add_argument("--t-final", type=_positive, default=2.0, help="simulated time in s (default 2.0)")
     jump.add_argument(
+        "--finish",
+        choices=FINISH_CHOICES,
+        default="flat",
+        help="how the landing ends: flat (the heel comes down and the robot stands on its whole foot, ZMP "
+        "inside it) or tiptoe (it stays balanced on the toe tip, the paper's point foot) (default flat)",
+    )
+    jump.add_argument(
         "--max-wall-time",
         type=_positive,
         default=DEFAULT_MAX_WALL_TIME,
@@ -156,7 +166,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         "--friction",
         type=_non_negative,
         default=0.8,
-        help="friction coefficient at the tip, for the slip check (default 0.8)",
+        help="friction coefficient of the floor at the tip and the heel (Coulomb) (default 0.8)",
     )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
@@ -276,6 +286,7 @@ def _progress_bar(mode: str, t_final: float):
 
 
 def _jump(args) -> int:
+    from .control.jump_controller import LandingSettings
     from .jump.run import run_jump
     from .output.report import human_summary
     from .output.run_folder import OutputFolder
@@ -294,6 +305,7 @@ def _jump(args) -> int:
                 t_final=args.t_final,
                 control_rate=args.control_rate,
                 friction_coefficient=args.friction,
+                landing=LandingSettings(finish=args.finish),
                 progress=update,
                 max_wall_time=args.max_wall_time,
             )

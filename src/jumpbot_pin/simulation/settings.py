@@ -73,9 +73,10 @@ class SimulationSettings:
             at every integrator stage.
         log_rate: rows per second when ``control_rate`` is None, Hz. Both rates are at most
             :data:`MAX_RATE`, and t_final × the rate in use at most :data:`MAX_LOG_ROWS`.
-        friction_coefficient: μ ≥ 0 of the slip check |Fx| > μ Fz.
-        slip_min_load: the slip check applies while Fz ≥ this load, N; None: 2 % of the robot's weight,
-            filled in by :meth:`for_robot`.
+        friction_coefficient: μ ≥ 0 of the floor: Coulomb friction at the tip and the heel.
+        slip_min_load: no longer used (0.3: the contacts obey Coulomb's law at every load; before, a slip
+            was only logged while Fz ≥ this load); kept so that older settings load. None: 2 % of the
+            robot's weight, filled in by :meth:`for_robot`.
         stop_on: event kinds that end the run once logged (a frozenset of :class:`EventKind`).
         rtol, atol: error tolerances of the integrator (relative; absolute on m, rad, m/s, rad/s).
         max_wall_time: the longest the run may take, s of wall-clock time (> 0), or None: no limit.

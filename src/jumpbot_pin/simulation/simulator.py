@@ -37,6 +37,7 @@ is a new :class:`~jumpbot_pin.dynamics.foot_contact.ContactMode`; the loop does 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable, Iterable
 
 import numpy as np
@@ -364,9 +365,10 @@ def simulate(
             stage of the integrator (torque smooth in time, seen by the event search).
         log_rate: rows per second when ``control_rate`` is None, Hz (with a sampled controller the log has a
             row at every sample).
-        friction_coefficient: μ ≥ 0 of the slip check |Fx| > μ Fz.
-        slip_min_load: the slip check applies while Fz ≥ this load, N; default 2 % of the robot's weight
-            (at lift-off Fz passes through zero, where any |Fx| exceeds μ Fz without consequence).
+        friction_coefficient: μ ≥ 0 of the floor: Coulomb friction at the tip and the heel (a point sticks
+            while |Fx| ≤ μ Fz, else slides with Fx = ∓μ Fz against its slip).
+        slip_min_load: deprecated, no effect (the contacts obey Coulomb's law at every load); a value
+            given warns.
         stop_on: event kinds that end the run once logged (default {"fall"}); others are only logged.
         rtol: relative error tolerance of the integrator.
         atol: absolute error tolerance of the integrator (on m, rad, m/s, rad/s).
@@ -395,6 +397,12 @@ def simulate(
         )
     q0 = as_vector(q0, 6, "q0").copy()
     v0 = as_vector(v0, 6, "v0").copy()
+    if slip_min_load is not None:
+        warnings.warn(
+            "slip_min_load has no effect since 0.3: the contacts obey Coulomb's law at every load",
+            DeprecationWarning,
+            stacklevel=2,
+        )
     options = (control_rate, log_rate, friction_coefficient, slip_min_load, stop_on, rtol, atol)
     settings = SimulationSettings(t_final, phase, *options, max_wall_time).for_robot(robot)  # (field order)
     if progress is not None and not callable(progress):
