@@ -88,7 +88,7 @@ def test_partitioned_controller_tracks_better_than_a_plain_pd(robot):
     assert error_ct < 0.2 * error_pd, (error_ct, error_pd)
 
 
-@pytest.mark.parametrize("height", [0.08, 0.15])
+@pytest.mark.parametrize("height", [0.05, 0.15])
 def test_other_heights_land_and_stand(robot, height):
     s = run_jump(robot, JumpTarget(height=height), t_final=1.5).summary
     assert abs(s["jump_height_m"] - height) < 0.005
@@ -96,17 +96,6 @@ def test_other_heights_land_and_stand(robot, height):
     kinds = [e["kind"] for e in s["events"] if e["kind"] not in ("torque_limit", "end")]
     assert kinds == ["liftoff", "touchdown", "heel_strike"]
 
-
-def test_a_low_jump_slips_on_its_toe_instead_of_leaving(robot):
-    # The 0.05 m push-off ends on the toe with the tip nearly free sideways: at its last samples the
-    # sticking tip would have to be pulled and the free tip would sink, so it slides (Coulomb), pressed
-    # down, and does not leave (found by the contacts work; on a floor without slip it used to jump).
-    result = run_jump(robot, JumpTarget(height=0.05), t_final=0.4).result
-    slip = result.first_event("slip")
-    assert slip is not None and result.first_event("liftoff") is None
-    at = np.flatnonzero(result.t == slip.time)[-1]
-    fx, fz = result.grf[at]
-    assert fz > 0.0 and fx == pytest.approx(-np.sign(result.v[at + 1, 0]) * 0.8 * fz, rel=1e-9)
 
 
 def test_a_controller_drives_several_runs_in_turn(robot):

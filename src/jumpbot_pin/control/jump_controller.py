@@ -289,7 +289,8 @@ class JumpController:
                 land = np.array([q[3], *self.landing.landing_pose])
                 ep.stop = Quintic.fit(turn, (q[3:], v[3:], a0), (land, np.zeros(3), np.zeros(3)))
                 target = self.foot.flat_angle - self.landing.flat_margin
-                ep.foot_turn = Quintic.fit(turn, (q[2], v[2], 0.0), (target, 0.0, 0.0))
+                # (from the foot's acceleration under the last ground command, q̈3 ≈ −q̈4: no torque step)
+                ep.foot_turn = Quintic.fit(turn, (q[2], v[2], -a0[0]), (target, 0.0, 0.0))
         gains = self.gains
         feedforward = ep.stop.feedforward(t - ep.stop_start, gains.kp, gains.kd)
         acc = feedforward - gains.kp * q[3:] - gains.kd * v[3:]
