@@ -24,8 +24,8 @@ STOP_ON = frozenset({"heel_strike", "fall", "liftoff", "slip", "joint_stop"})
 MU = 50.0  # the tip sticks until the normal force all but vanishes
 Q_TOL = 1e-9  # rad (measured ≈ 2e-12 and 3e-12)
 V_TOL = 1e-7  # rad/s (measured ≈ 1e-11 and 1e-10)
-F_TOL = 1e-6  # N, of forces up to ≈ 40 N (measured ≈ 2e-11 and 5e-10)
-E_TOL = 1e-9  # J (measured ≈ 1e-13)
+F_TOL = 1e-6  # N, of forces up to ≈ 30 N (measured ≈ 2e-11 and 5e-10)
+E_TOL = 1e-9  # J (measured ≈ 3e-13 and 3e-11)
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +142,7 @@ def test_passive_fall_over_the_tip_matches_mujoco(robot, mj):
     diffs, kind, t_event = compare(robot, mj, q0, np.zeros(3))
     assert kind == "heel_strike"  # the limp ankle lets the foot fold back onto its heel
     assert t_event > 0.15  # measured 0.203 s
-    assert diffs["motion"] > 0.5  # a real fall, not a few samples at rest (measured ≈ 0.87 rad)
+    assert diffs["motion"] > 0.5  # a real fall, not a few samples at rest (measured ≈ 1.5 rad)
     check(diffs, constant_energy=True)
 
 

@@ -94,7 +94,7 @@ class PivotRun:
         acc: (N, 4) rad/s², the forward dynamics at each sample.
         force: (N, 2) the world's force on the foot at the pivot (x, z), N, from mj_rnePostConstraint.
         energy: (N,) kinetic + potential energy (potential zero at z = 0), J.
-        newton_force: (N, 2) the same by Newton from the links' motion, Σ m_i (a_i + g e_z) = M (c̈ + g e_z), N.
+        newton_force: (N, 2) the same by Newton from the links' motion, Σ m_i (a_i + g e_z), N.
     """
 
     t: np.ndarray
