@@ -34,7 +34,7 @@ from support.contacts import (
 )
 
 from jumpbot_pin.dynamics.foot_contact import ContactMode, FloorContacts, PointContact, Stop
-from jumpbot_pin.errors import SimulationError
+from jumpbot_pin.errors import InvalidArgumentError, SimulationError
 from jumpbot_pin.simulation import SimulationResult, simulate
 
 MU = 0.8  # simulate's default friction coefficient
@@ -569,3 +569,16 @@ def test_touchdown_that_keeps_the_phase_is_logged_once(knee_push):
     if not touchdowns:
         pytest.fail("premise: the robot no longer lands in this run")  # (not the xfail's exception)
     assert len({t for t, _ in touchdowns}) == len(touchdowns), touchdowns[:4]
+
+
+def test_floor_contacts_refuse_bad_input_by_name(robot):
+    with pytest.raises(InvalidArgumentError) as info:
+        FloorContacts(robot.air.model, -0.1)
+    assert info.value.argument == "friction_coefficient"
+    floor = FloorContacts(robot.air.model, 0.8)
+    with pytest.raises(InvalidArgumentError) as info:
+        floor.impact([0.0] * 5, [0.0] * 6)
+    assert info.value.argument == "q"
+    with pytest.raises(InvalidArgumentError) as info:
+        floor.select(np.zeros(6), [0.0, float("nan"), 0, 0, 0, 0], np.zeros(6))
+    assert info.value.argument == "v"

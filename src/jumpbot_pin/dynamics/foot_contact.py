@@ -46,7 +46,8 @@ from enum import StrEnum
 import numpy as np
 import pinocchio as pin
 
-from ..errors import SimulationError
+from ..checks import as_vector, is_real
+from ..errors import InvalidArgumentError, SimulationError
 from .phase import Phase
 
 __all__ = [
@@ -163,6 +164,10 @@ class FloorContacts:
     """
 
     def __init__(self, air_model: pin.Model, friction_coefficient: float, stop_coordinates=(3, 4, 5)) -> None:
+        if not is_real(friction_coefficient) or not 0.0 <= friction_coefficient < math.inf:
+            raise InvalidArgumentError(
+                "friction_coefficient", "expected a finite number ≥ 0", friction_coefficient
+            )
         self.model = air_model
         self.data = air_model.createData()
         self.mu = float(friction_coefficient)
@@ -418,6 +423,8 @@ class FloorContacts:
         just reached zero: the modes where it leaves the floor are tried first (where friction admits both
         a slide and a lift, it lifts). Returns the least violating mode when none is consistent.
         """
+        q, v = as_vector(q, 6, "q"), as_vector(v, 6, "v")
+        free_acceleration = as_vector(free_acceleration, 6, "free_acceleration")
         minv = pin.computeMinverse(self.model, self.data, q)
         modes = self.candidates(q, v, impact=False)
         if lift is not None:
@@ -432,6 +439,7 @@ class FloorContacts:
         Modes are tried as in :meth:`select` at the velocity level; a mode whose impact would raise the
         kinetic energy is not consistent.
         """
+        q, v_before = as_vector(q, 6, "q"), as_vector(v_before, 6, "v_before")
         minv = pin.computeMinverse(self.model, self.data, q)
         return self._first(self.candidates(q, v_before, impact=True), q, v_before, v_before, minv, True, None)
 
