@@ -4,7 +4,9 @@
 
 Rows: (a) a passive flight, (b) a 1.5 s ground run under a joint PD controller at 1 kHz that ends in a
 push-off
-and a flight, and the bare loop (pin.aba on the 4-DOF ground model + classical RK4, 1 ms step, zero torque,
+and a flight, (c) the same with the RE 40 envelope, (d) 1.5 s standing flat-footed (tip and heel held: a
+contact phase, the KKT system with M⁻¹ at every right-hand side) under a joint PD with gravity compensation
+at 1 kHz, and the bare loop (pin.aba on the 4-DOF ground model + classical RK4, 1 ms step, zero torque,
 no events, no log) over the same 1.5 s. The ratio bare / simulator is the simulator's overhead.
 """
 
@@ -20,6 +22,7 @@ import pinocchio as pin
 from scipy.optimize import brentq
 
 import jumpbot_pin
+from jumpbot_pin.dynamics.foot_contact import FloorContacts
 from jumpbot_pin.simulation import simulate
 
 from .control_loop import bare_loop
@@ -56,6 +59,42 @@ def push_off_controller(robot, crouch, stretch, t_push: float, kp: float = 60.0,
     return controller
 
 
+def flat_stance_pose(robot, knee: float = 0.35, hip: float = -0.2, friction_coefficient: float = 0.8):
+    """Air coordinates standing flat-footed: the tip at the origin, the foot at its flat angle, knee and hip
+    given and the ankle chosen so that the COG is above the middle of the foot (between tip and heel)."""
+    floor = FloorContacts(robot.air.model, friction_coefficient)
+    flat = floor.flat_angle
+
+    def offset(ankle: float) -> float:
+        q = np.r_[0.0, 0.0, flat, ankle, knee, hip]
+        return robot.air.com(q)[0] - 0.5 * floor.heel(q)[0]
+
+    ankle = brentq(offset, -1.6, -0.3, xtol=1e-14)
+    return np.r_[0.0, 0.0, flat, ankle, knee, hip]
+
+
+def stance_controller(robot, target, kp: float = 60.0, kd: float = 1.5):
+    """Joint PD towards ``target`` with gravity compensation on the floor (the foot held: g of the joints)."""
+    target = np.asarray(target, dtype=float)
+    model = robot.air.model
+    data = model.createData()
+
+    def controller(t, phase, q, v):
+        gravity = pin.computeGeneralizedGravity(model, data, q)[3:] if phase != "air" else 0.0
+        return kp * (target - q[3:]) - kd * v[3:] + gravity
+
+    return controller
+
+
+def flat_stance_run(robot, t_final: float = 1.5):
+    """A zero-argument callable: ``simulate`` standing flat-footed at :func:`flat_stance_pose` for t_final s
+    under :func:`stance_controller` at 1 kHz (phase "ground" at the start; the heel is on the floor, so the
+    simulator puts the foot flat at t = 0)."""
+    q0 = flat_stance_pose(robot)
+    controller = stance_controller(robot, q0[3:])
+    return lambda: simulate(robot, controller, q0, np.zeros(6), t_final, "ground", stop_on=())
+
+
 def main(quick: bool = False) -> None:
     robot = jumpbot_pin.load(actuators="ideal")  # the paper's robot, comparable with earlier figures
     re40 = jumpbot_pin.load(actuators="re40")  # motors limited to their torque-speed envelope at every stage
@@ -75,6 +114,8 @@ def main(quick: bool = False) -> None:
 
     results = {}
     results["ground/air PD run"] = simulate(robot, controller, q_stand, np.zeros(6), t_run, stop_on=())
+    flat_stance = flat_stance_run(robot, t_run)
+    results["flat stance"] = flat_stance()
     timings = {
         "(a) passive flight": (
             t_fly,
@@ -98,6 +139,7 @@ def main(quick: bool = False) -> None:
                 repeats,
             ),
         ),
+        "(d) flat stance, PD, 1 kHz": (t_run, _best_time(flat_stance, repeats)),
         "bare aba + RK4, 1 ms": (
             t_run,
             _best_time(
@@ -115,6 +157,12 @@ def main(quick: bool = False) -> None:
         f"PD run: {len(run.phase_intervals())} phases, "
         f"first lift-off at {run.first_event('liftoff').time:.4f} s, "
         f"{len(run.t)} rows, events {dict(kinds)}"
+    )
+    stance = results["flat stance"]
+    drift = float(np.max(np.abs(stance.q - stance.q[0])))
+    print(
+        f"flat stance: phases {dict(Counter(stance.phase.tolist()))}, "
+        f"events {dict(Counter(e.kind for e in stance.events))}, largest |q - q0| {drift:.1e}"
     )
     print(f"{'case':34s} {'sim time/s':>10s} {'wall/ms':>9s} {'real-time x':>12s}")
     for name, (sim_time, wall) in timings.items():

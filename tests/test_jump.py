@@ -97,7 +97,6 @@ def test_other_heights_land_and_stand(robot, height):
     assert kinds == ["liftoff", "touchdown", "heel_strike"]
 
 
-
 def test_a_controller_drives_several_runs_in_turn(robot):
     plan = plan_push_off(robot, JumpTarget(height=0.05))
     controller = JumpController(robot, plan)

@@ -52,7 +52,7 @@ from .simulation import Event, EventKind, SimulationResult, simulate
 
 compat.install()
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 __all__ = [
     "ACTUATED_JOINTS",
