@@ -40,14 +40,22 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 import pinocchio as pin
 
 from ..checks import as_vector, is_real
 from ..errors import InvalidArgumentError, SimulationError
+from .contact_mode import (
+    FORCE_TOLERANCE,
+    GAP_TOLERANCE,
+    POINTS,
+    VELOCITY_TOLERANCE,
+    ContactMode,
+    ContactSolution,
+    PointContact,
+    Stop,
+)
 from .phase import Phase
 
 __all__ = [
@@ -60,98 +68,6 @@ __all__ = [
     "PointContact",
     "Stop",
 ]
-
-#: m; a point this close to the floor touches it.
-GAP_TOLERANCE = 1e-9
-#: m/s; a normal or slip speed this small is zero (the point rests or sticks).
-VELOCITY_TOLERANCE = 1e-7
-#: N, N s, m/s², m/s: how far a complementarity condition may be broken by round-off in a consistent mode.
-FORCE_TOLERANCE = 1e-10
-
-POINTS = ("tip", "heel")
-
-
-class PointContact(StrEnum):
-    """The state of one contact point."""
-
-    OFF = "off"
-    STICK = "stick"
-    SLIDE_FORWARD = "slide_forward"
-    SLIDE_BACK = "slide_back"
-
-    @property
-    def down(self) -> bool:
-        """Whether the point is held on the floor."""
-        return self is not PointContact.OFF
-
-    @property
-    def slip_direction(self) -> int:
-        """+1 sliding forward, −1 back, 0 otherwise."""
-        return {PointContact.SLIDE_FORWARD: 1, PointContact.SLIDE_BACK: -1}.get(self, 0)
-
-
-@dataclass(frozen=True, order=True)
-class Stop:
-    """An engaged hard stop: coordinate k of q (3, 4, 5: ankle, knee, hip) at ``bound`` (−1 lower, +1 up)."""
-
-    coordinate: int
-    bound: int
-
-
-@dataclass(frozen=True)
-class ContactMode:
-    """Which constraints act: the tip's and the heel's state and the engaged stops (sorted)."""
-
-    tip: PointContact = PointContact.OFF
-    heel: PointContact = PointContact.OFF
-    stops: tuple[Stop, ...] = ()
-
-    @property
-    def phase(self) -> Phase:
-        """The phase this mode is (the stops do not change it)."""
-        tip, heel = self.tip, self.heel
-        if not tip.down and not heel.down:
-            return Phase.AIR
-        if tip.down and heel.down:
-            return Phase.FLAT if tip is PointContact.STICK else Phase.FLAT_SLIDE
-        if tip.down:
-            return Phase.GROUND if tip is PointContact.STICK else Phase.TIP_SLIDE
-        return Phase.HEEL if heel is PointContact.STICK else Phase.HEEL_SLIDE
-
-    def point(self, name: str) -> PointContact:
-        """The state of point ``name`` ("tip" or "heel")."""
-        return self.tip if name == "tip" else self.heel
-
-    def __str__(self) -> str:
-        stops = "".join(
-            f"+{'lower' if s.bound < 0 else 'upper'} stop q{s.coordinate + 1}" for s in self.stops
-        )
-        return f"tip {self.tip.value}, heel {self.heel.value}{stops}"
-
-
-@dataclass(frozen=True)
-class ContactSolution:
-    """The outcome of one mode's solve.
-
-    Attributes:
-        mode: the mode solved.
-        result: (6,) accelerations (m/s², rad/s²) or, for an impact, velocities after it.
-        tip_force, heel_force: (2,) (F_x, F_z) of the floor on the point, N (impact: N s).
-        stop_forces: generalized force of each engaged stop (its order in ``mode.stops``), N m (N m s).
-        violation: the largest amount by which a complementarity condition is broken (0: consistent).
-    """
-
-    mode: ContactMode
-    result: np.ndarray
-    tip_force: np.ndarray
-    heel_force: np.ndarray
-    stop_forces: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    violation: float = 0.0
-
-    @property
-    def consistent(self) -> bool:
-        """The mode obeys Signorini and Coulomb here (to round-off)."""
-        return self.violation <= FORCE_TOLERANCE
 
 
 class FloorContacts:
@@ -250,17 +166,10 @@ class FloorContacts:
             J.append(row), W.append(row), c.append(0.0), layout.append(("stop", stop))
         return np.array(J).reshape(-1, 6), np.array(W).reshape(-1, 6), np.array(c), layout
 
-    def forces(
-        self,
-        mode: ContactMode,
-        q: np.ndarray,
-        v: np.ndarray,
-        base: np.ndarray,
-        minv: np.ndarray,
-        *,
-        impact: bool,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def forces(self, mode: ContactMode, q, v, base, minv, *, impact: bool) -> tuple[np.ndarray, ...]:
         """(result (6,), tip (2,), heel (2,), stop forces (k,)) of ``mode`` (no consistency check).
+
+        q, v (6,): the state; minv (6, 6): M⁻¹ at q.
 
         ``impact=False``: accelerations and forces, base = ABA(q, q̇, τ); ``impact=True``: velocities after a
         plastic impact and impulses, base = q̇⁻.
@@ -300,16 +209,7 @@ class FloorContacts:
             tip[0], heel[0] = total_x * share, total_x * (1.0 - share)
         return result, tip, heel, stop_forces
 
-    def solve(
-        self,
-        mode: ContactMode,
-        q: np.ndarray,
-        v: np.ndarray,
-        base: np.ndarray,
-        minv: np.ndarray,
-        *,
-        impact: bool,
-    ) -> ContactSolution:
+    def solve(self, mode: ContactMode, q, v, base, minv, *, impact: bool) -> ContactSolution:
         """:meth:`forces` of ``mode`` with its violation of the complementarity conditions."""
         try:
             result, tip, heel, stops = self.forces(mode, q, v, base, minv, impact=impact)

@@ -51,6 +51,7 @@ from .events import (
 from .guard_families import FALL_POINTS, JointLimits, PointHeights
 from .guards import Transition
 from .phases import AirPhase, GroundPhase, HybridPhase
+from .settings import SimulationSettings
 
 __all__ = ["MAX_CONTROLLER_CALLS", "ContactSwitch", "PhaseSet"]
 
@@ -66,22 +67,14 @@ class PhaseSet:
 
     Args:
         robot, actuation: the robot and the run's actuation.
-        sampled, rtol, atol: as in :class:`~.settings.SimulationSettings`.
-        friction_coefficient: μ of the floor.
+        settings: the run's :class:`~.settings.SimulationSettings` (sampling, tolerances, μ of the floor).
     """
 
-    def __init__(
-        self,
-        robot: Jumpbot,
-        actuation: Actuation,
-        sampled: bool,
-        rtol: float,
-        atol: float,
-        friction_coefficient,
-    ) -> None:
+    def __init__(self, robot: Jumpbot, actuation: Actuation, settings: SimulationSettings) -> None:
         self.robot, self.actuation = robot, actuation
+        sampled, rtol, atol = settings.sampled, settings.rtol, settings.atol
         self.options = (sampled, rtol, atol)
-        self.floor = FloorContacts(robot.air.model, friction_coefficient)
+        self.floor = FloorContacts(robot.air.model, settings.friction_coefficient)
         self.switch = ContactSwitch(robot, actuation, self)
         self.falls = PointHeights(robot, [(name, EventKind.FALL) for name in FALL_POINTS])
         stopped = set(self.floor.stop_coordinates)

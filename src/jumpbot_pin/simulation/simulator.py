@@ -1,21 +1,10 @@
 """The hybrid ground/air simulator: the paper's direct-dynamics block (Section 3.1.2), built from pieces.
 
-    pieces                                   module
-    settings of a run                        settings.py      SimulationSettings
-    controller → clipped, held torque        actuation.py     Actuation (zero-order hold, clip counts)
-    continuous dynamics per phase            phases.py        GroundPhase (4-DOF ABA, tip hinge),
-                                                              AirPhase (6-DOF ABA)
-                                             contact_phase.py ContactPhase (any other contact mode:
-                                                              heel, flat foot, sliding, joint stops)
-    guards (name, function, direction,       guards.py,       ContactGuards (contacts and stops, every
-      reset map), in families                contact_phase,   phase), PointHeights (falls), JointLimits
-                                             guard_families   (coordinates without stops)
-    the contact switch (the reset map):      contact_switch   ContactSwitch, PhaseSet
-      impacts (Eq. 2), Signorini–Coulomb
-      mode choice, controller re-asked
-    event location                           location.py      Brent on the dense output
-    log and derived quantities               log.py           Log, derived_quantities
-    the loop that binds them                 here             HybridSimulator, simulate
+    settings.py SimulationSettings · actuation.py Actuation (the controller's command, clipped, held) ·
+    phases.py GroundPhase (4-DOF ABA, tip hinge), AirPhase (6-DOF ABA) · contact_phase.py ContactPhase
+    (any other contact mode: KKT) and ContactGuards (every phase's contacts and stops) · guard_families.py
+    (falls, limits of the coordinates without stops) · contact_switch.py ContactSwitch (impacts, mode
+    choice, the controller asked again), PhaseSet · location.py (Brent) · log.py · here: the loop.
 
 The loop integrates the current phase's equations of motion (Eq. 1) by Dormand–Prince 5(4) with error
 control (rtol, atol on every state entry); steps never cross a control sample, a log time or t_final. At
@@ -77,9 +66,7 @@ class _Stop(Exception):
 
 def robot_phases(robot: Jumpbot, actuation: Actuation, settings: SimulationSettings) -> PhaseSet:
     """The run's phases, by contact mode, each watching its guard families (the one place that binds them)."""
-    return PhaseSet(
-        robot, actuation, settings.sampled, settings.rtol, settings.atol, settings.friction_coefficient
-    )
+    return PhaseSet(robot, actuation, settings)
 
 
 class HybridSimulator:
@@ -298,15 +285,13 @@ class HybridSimulator:
         if stop is not None:
             self.phase = target
             raise _Stop(stop, t)
-        return self.enter(t, target, transition.y, forced=transition.forced, released=transition.released)
+        return self.enter(t, target, transition.y)
 
-    def enter(
-        self, t: float, phase: HybridPhase, y: np.ndarray, *, forced=False, released=False
-    ) -> np.ndarray:
+    def enter(self, t: float, phase: HybridPhase, y: np.ndarray) -> np.ndarray:
         """Begin ``phase`` at (t, y); fire what its families' entry rules say fires at once."""
         previous, self.phase = self.phase, phase
         k1 = phase.stepper.rhs(t, y)
-        onsets = phase.begin(t, y, k1, previous, forced, released)
+        onsets = phase.begin(t, y, k1, previous, False, False)
         if onsets:
             return self.fire(t, y, k1, onsets, at_sample=False)
         self.k1 = k1
