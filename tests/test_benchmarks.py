@@ -202,5 +202,5 @@ def test_api_and_simulation_benchmarks_run_in_quick_mode(capsys):
     api_calls.main(quick=True)
     simulation_speed.main(quick=True)
     out = capsys.readouterr().out
-    for row in ("mass_matrix", "set H, C, g, COG, J_COG", "passive flight", "bare aba + RK4"):
+    for row in ("mass_matrix", "set H, C, g, COG, J_COG", "passive flight", "flat stance", "bare aba + RK4"):
         assert row in out, row
