@@ -133,3 +133,17 @@ def test_metrics_are_typed_and_their_json_is_the_summary(default_jump):
     assert summary["events"] == default_jump.result.events_json()
     with pytest.raises(dataclasses.FrozenInstanceError):
         metrics.landed = False
+
+
+def test_the_row_before_a_lift_off_at_a_sample_is_its_left_limit(robot):
+    """At a sample the new command lifts the foot: the row before carries the old command and its force."""
+    result = run_jump(robot, JumpTarget(height=0.10), t_final=0.3).result
+    liftoff = result.first_event("liftoff")
+    assert liftoff.details.get("at_sample")
+    rows = np.flatnonzero(result.t == liftoff.time)
+    before, after = rows[0], rows[-1]
+    assert result.phase[before] == "ground" and result.phase[after] == "air"
+    previous = before - 1  # the sample before: its command was held up to the lift-off
+    np.testing.assert_array_equal(result.tau[before], result.tau[previous])
+    assert result.grf[before, 1] > 0.0 and liftoff.details["Fz"] == pytest.approx(result.grf[before, 1])
+    assert not np.array_equal(result.tau[after], result.tau[before])  # the controller asked again, in the air
