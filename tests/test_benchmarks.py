@@ -204,3 +204,17 @@ def test_api_and_simulation_benchmarks_run_in_quick_mode(capsys):
     out = capsys.readouterr().out
     for row in ("mass_matrix", "set H, C, g, COG, J_COG", "passive flight", "flat stance", "bare aba + RK4"):
         assert row in out, row
+
+
+def test_flat_stance_row_stands_flat_footed(robot):
+    """The flat-stance row times what it says: the foot goes flat at t = 0 and stays so, the pose held."""
+    from benchmarks import simulation_speed
+    from jumpbot_pin.dynamics.foot_contact import FloorContacts
+
+    q0 = simulation_speed.flat_stance_pose(robot)
+    heel_x = FloorContacts(robot.air.model, 0.8).heel(q0)[0]
+    assert robot.air.com(q0)[0] == pytest.approx(0.5 * heel_x, abs=1e-9)  # between the heel and the tip (0)
+    result = simulation_speed.flat_stance_run(robot)()
+    assert set(result.phase.tolist()) == {"flat"}
+    assert [e.kind for e in result.events] == ["heel_strike", "end"]
+    assert np.max(np.abs(result.q - q0)) < 1e-6
