@@ -582,3 +582,26 @@ def test_floor_contacts_refuse_bad_input_by_name(robot):
     with pytest.raises(InvalidArgumentError) as info:
         floor.select(np.zeros(6), [0.0, float("nan"), 0, 0, 0, 0], np.zeros(6))
     assert info.value.argument == "v"
+
+
+def test_the_exact_flat_foot_phase_equals_the_kkt_contact_phase(robot, monkeypatch):
+    """Standing flat: the 3-DOF ABA phase (the foot fixed) against the 6-DOF KKT phase of the same mode."""
+    from jumpbot_pin.jump.run import run_jump
+    from jumpbot_pin.simulation import contact_switch
+
+    exact = run_jump(robot, t_final=1.2).result
+    original = contact_switch.PhaseSet.__init__
+
+    def without_flat_phase(self, *args, **kwargs):
+        original(self, *args, **kwargs)
+        self.flat = None
+
+    monkeypatch.setattr(contact_switch.PhaseSet, "__init__", without_flat_phase)
+    kkt = run_jump(robot, t_final=1.2).result
+    assert [e.kind for e in exact.events] == [e.kind for e in kkt.events]
+    flat_rows = exact.phase == "flat"
+    assert flat_rows.sum() > 700 and set(kkt.phase[flat_rows]) == {"flat"}
+    np.testing.assert_allclose(exact.q, kkt.q, atol=1e-8)
+    np.testing.assert_allclose(exact.v, kkt.v, atol=1e-6)
+    np.testing.assert_allclose(exact.heel_force, kkt.heel_force, atol=1e-5)
+    np.testing.assert_allclose(exact.grf, kkt.grf, atol=1e-5)

@@ -45,7 +45,8 @@ class Actuation:
     Attributes:
         tau: (3,) the applied (limited) torque at the command's instant; a fresh array at every new command
             (logged rows keep it).
-        ground_tau: (4,) and air_tau: (6,) the same as generalized forces, updated in place.
+        ground_tau: (4,), flat_tau: (3,) and air_tau: (6,) the same as generalized forces (of the tip-hinge,
+            flat-foot and air models), updated in place.
         raw: (3,) the controller's last command before limiting.
         clips: (3,) int64, how many commands were limited, per motor.
         speed_dependent: whether the limit depends on the joint speeds (geared motors): the phases then
@@ -61,6 +62,7 @@ class Actuation:
         self._clip = actuators.clip
         self.tau = np.zeros(3)
         self.ground_tau = np.zeros(4)
+        self.flat_tau = np.zeros(3)
         self.air_tau = np.zeros(6)
         self.raw = np.zeros(3)
         self.within_limits = True
@@ -105,6 +107,7 @@ class Actuation:
         """Apply ``tau`` (3,) from now on, to both models."""
         self.tau = tau
         self.ground_tau[1:] = tau
+        self.flat_tau[:] = tau
         self.air_tau[3:] = tau
 
     def snapshot(self) -> tuple:

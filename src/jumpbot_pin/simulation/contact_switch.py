@@ -50,7 +50,7 @@ from .events import (
 )
 from .guard_families import FALL_POINTS, JointLimits, PointHeights
 from .guards import Transition
-from .phases import AirPhase, GroundPhase, HybridPhase
+from .phases import AirPhase, FlatPhase, GroundPhase, HybridPhase
 from .settings import SimulationSettings
 
 __all__ = ["MAX_CONTROLLER_CALLS", "ContactSwitch", "PhaseSet"]
@@ -60,6 +60,7 @@ MAX_CONTROLLER_CALLS = 4
 
 AIR_MODE = ContactMode()
 TIP_HINGE = ContactMode(PointContact.STICK)
+FLAT_FOOT = ContactMode(PointContact.STICK, PointContact.STICK)
 
 
 class PhaseSet:
@@ -85,6 +86,13 @@ class PhaseSet:
         self._phases: dict[ContactMode, HybridPhase] = {}
         for phase in (self.air, self.ground):
             self._add(phase)
+        flat = self.floor.flat_angle
+        #: the foot flat and sticking, upright: the exact 3-DOF model (None: the KKT contact phase instead)
+        self.flat: FlatPhase | None = FlatPhase(
+            robot, actuation, self.options, flat, float(self.floor.heel_offset(flat)[0])
+        )
+        self.flat.mode = FLAT_FOOT
+        self.flat.watch((ContactGuards(self.flat, self.floor, self.switch), self.falls, self.limits))
 
     def _add(self, phase: HybridPhase) -> None:
         phase.watch((ContactGuards(phase, self.floor, self.switch), self.falls, self.limits))
@@ -94,8 +102,15 @@ class PhaseSet:
         """The air or the ground phase."""
         return {Phase.AIR: self.air, Phase.GROUND: self.ground}[Phase(phase)]
 
-    def for_mode(self, mode: ContactMode) -> HybridPhase:
-        """The phase of ``mode`` (made on first use)."""
+    def for_mode(self, mode: ContactMode, q: np.ndarray | None = None) -> HybridPhase:
+        """The phase of ``mode`` at the configuration q (made on first use).
+
+        The exact flat-foot phase when both points stick on an upright flat foot, else one contact phase
+        per mode.
+        """
+        if mode == FLAT_FOOT and self.flat is not None and q is not None:
+            if abs(q[2] - self.floor.flat_angle) < 1e-6:
+                return self.flat
         phase = self._phases.get(mode)
         if phase is None:
             phase = ContactPhase(self.robot, self.actuation, *self.options, self.floor, mode)
@@ -104,7 +119,7 @@ class PhaseSet:
 
     def all(self) -> list[HybridPhase]:
         """Every phase made so far."""
-        return list(self._phases.values())
+        return list(self._phases.values()) + ([self.flat] if self.flat is not None else [])
 
 
 class ContactSwitch:
@@ -186,7 +201,7 @@ class ContactSwitch:
                 )
                 solution = self._choose(t, old, q, v, solution.mode.phase, release=release, final=final)
         self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample)
-        target = self.phases.for_mode(solution.mode)
+        target = self.phases.for_mode(solution.mode, q)
         return target, target.state_of(q, v)
 
     def _put_on_floor(self, q, v) -> None:

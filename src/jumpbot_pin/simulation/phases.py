@@ -30,7 +30,15 @@ from ..numerics import DormandPrince
 from .actuation import Actuation
 from .guards import Entry, GuardFamily
 
-__all__ = ["AirPhase", "GroundPhase", "HybridPhase", "held_rhs", "enveloped_rhs"]
+__all__ = [
+    "AirPhase",
+    "FlatPhase",
+    "GroundPhase",
+    "HybridPhase",
+    "flat_foot_model",
+    "held_rhs",
+    "enveloped_rhs",
+]
 
 
 def held_rhs(model: pin.Model, data: pin.Data, tau: np.ndarray):
@@ -277,3 +285,90 @@ class AirPhase(HybridPhase):
     def air_q(self, y: np.ndarray) -> np.ndarray:
         """The configuration q (6,), a view of y."""
         return y[:6]
+
+
+def flat_foot_model(robot: Jumpbot, foot_angle: float) -> pin.Model:
+    """The 3-DOF model of the joints with the foot fixed flat.
+
+    The air model with q1, q2, q3 locked at (0, 0, ``foot_angle``), the rotors' armature kept: its H, C and g
+    are the joints' block of the air model's.
+    """
+    air = robot.air.model
+    locked = [air.getJointId(name) for name in ("tip_x", "tip_z", "toe")]
+    reference = pin.neutral(air)
+    reference[2] = foot_angle
+    model = pin.buildReducedModel(air, locked, reference)
+    model.armature = np.asarray(air.armature)[3:].copy()
+    return model
+
+
+class FlatPhase(HybridPhase):
+    """The foot flat on the floor, both points sticking: the 3-DOF model of the joints, the foot fixed.
+
+    y = (q4, q5, q6, q̇4, q̇5, q̇6) (6,) on :func:`flat_foot_model`, the tip at ``pivot``, the foot at its flat
+    angle.
+
+    ẏ = (q̇, ABA₃(q, q̇, τ)) exactly (no constraint to keep: the foot is not a state). The floor's forces come
+    from RNEA on the air model at the padded state: f = RNEA(q, q̇, (0, 0, 0, q̈))[0:3] = Jᵀ λ with the rows
+    tip x (1, 0, 0), tip z (0, 1, 0), heel z (0, 1, r_x) (r: the heel from the tip), so λ_heel = f₃ / r_x,
+    λ_tip,z = f₂ − λ_heel, F_x = f₁ (split between the points by their normal forces, as in
+    :meth:`~jumpbot_pin.dynamics.foot_contact.FloorContacts.forces`).
+    """
+
+    phase = Phase.FLAT
+
+    def __init__(
+        self,
+        robot: Jumpbot,
+        actuation: Actuation,
+        options: tuple[bool, float, float],
+        foot_angle: float,
+        heel_x: float,
+    ):
+        super().__init__(flat_foot_model(robot, foot_angle), actuation.flat_tau, actuation, *options)
+        self.air_model = robot.air.model
+        self.air_data = self.air_model.createData()
+        self.heel_x = float(heel_x)  # r_x: the heel from the tip along x on the flat foot, m
+        self.pivot = np.zeros(2)
+        self._q = np.zeros(6)
+        self._q[2] = foot_angle
+        self._v = np.zeros(6)
+        self._a = np.zeros(6)
+
+    def pin_at(self, pivot) -> None:
+        """Pin the foot's tip at ``pivot`` = (x, z), m."""
+        self.pivot = np.array(pivot, dtype=float)
+        self._q[:2] = self.pivot
+
+    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(q4 … q6, q̇4 … q̇6), the tip pinned at (q1, q2)."""
+        self.pin_at(q[:2])
+        return np.concatenate((q[3:], v[3:]))
+
+    def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Fresh (q (6,), v (6,)): the foot fixed flat at the pivot."""
+        q = self._q.copy()
+        q[3:] = y[:3]
+        v = np.zeros(6)
+        v[3:] = y[3:]
+        return q, v
+
+    def air_q(self, y: np.ndarray) -> np.ndarray:
+        """Air configuration (6,) in a buffer of this phase."""
+        q = self._q
+        q[3:] = y[:3]
+        return q
+
+    def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
+        """(tip (2,), heel (2,), no stop forces) of the floor at y moving with ẏ = dy, N."""
+        if dy is None:
+            dy = self.rhs_held(t, y)
+        v, a = self._v, self._a
+        v[3:] = y[3:]
+        a[3:] = dy[3:]
+        fx, fz, moment = pin.rnea(self.air_model, self.air_data, self.air_q(y), v, a)[:3].tolist()
+        heel_z = moment / self.heel_x
+        tip_z = fz - heel_z
+        load = tip_z + heel_z
+        share = tip_z / load if load > 0.0 else 1.0
+        return np.array([fx * share, tip_z]), np.array([fx * (1.0 - share), heel_z]), np.zeros(0)
