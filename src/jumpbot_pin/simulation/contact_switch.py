@@ -19,8 +19,9 @@ At an event of a :class:`~.contact_phase.ContactGuards` guard at (t, y) the swit
    constraints.
 
 :class:`PhaseSet` holds the phases: the air phase (free flight), the ground phase (the tip hinge, the paper's
-4-DOF model) and, made when first needed, one :class:`~.contact_phase.ContactPhase` per other mode; every
-phase watches its contact guards, the fall points and the limits of the coordinates without stops.
+4-DOF model), the flat-foot phase (both points sticking on an upright foot: the 3-DOF model of the joints)
+and, made when first needed, one :class:`~.contact_phase.ContactPhase` per other mode; every phase watches
+its contact guards, the fall points and the limits of the coordinates without stops.
 """
 
 from __future__ import annotations

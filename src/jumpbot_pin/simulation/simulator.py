@@ -1,10 +1,11 @@
 """The hybrid ground/air simulator: the paper's direct-dynamics block (Section 3.1.2), built from pieces.
 
     settings.py SimulationSettings · actuation.py Actuation (the controller's command, clipped, held) ·
-    phases.py GroundPhase (4-DOF ABA, tip hinge), AirPhase (6-DOF ABA) · contact_phase.py ContactPhase
-    (any other contact mode: KKT) and ContactGuards (every phase's contacts and stops) · guard_families.py
-    (falls, limits of the coordinates without stops) · contact_switch.py ContactSwitch (impacts, mode
-    choice, the controller asked again), PhaseSet · location.py (Brent) · log.py · here: the loop.
+    phases.py GroundPhase (4-DOF ABA, tip hinge), FlatPhase (3-DOF ABA, foot flat), AirPhase (6-DOF ABA) ·
+    contact_phase.py ContactPhase (any other contact mode: KKT) and ContactGuards (every phase's contacts
+    and stops) · guard_families.py (falls, limits of the coordinates without stops) · contact_switch.py
+    ContactSwitch (impacts, mode choice, the controller asked again), PhaseSet · location.py (Brent) ·
+    log.py · here: the loop.
 
 The loop integrates the current phase's equations of motion (Eq. 1) by Dormand–Prince 5(4) with error
 control (rtol, atol on every state entry); steps never cross a control sample, a log time or t_final. At
