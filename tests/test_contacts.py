@@ -605,3 +605,28 @@ def test_the_exact_flat_foot_phase_equals_the_kkt_contact_phase(robot, monkeypat
     np.testing.assert_allclose(exact.v, kkt.v, atol=1e-6)
     np.testing.assert_allclose(exact.heel_force, kkt.heel_force, atol=1e-5)
     np.testing.assert_allclose(exact.grf, kkt.grf, atol=1e-5)
+
+
+#: starts a review found to lock the simulator (a latched guard on round-off, a joint past its stop between
+#: two step ends, the RE 40 envelope's jump at ω = 0): (robot, seed, μ)
+REVIEWED_STARTS = [
+    ("re40", 1066, 0.3),
+    ("re40", 1920, 0.8),
+    ("ideal", 1247, 0.8),
+    ("ideal", 1780, 0.8),
+    ("re40", 1375, 0.8),
+    ("re40", 1611, 0.8),
+    ("re40", 1972, 0.8),
+]
+
+
+@pytest.mark.parametrize(("kind", "seed", "mu"), REVIEWED_STARTS)
+def test_reviewed_starts_run_through(robot, re40_robot, kind, seed, mu):
+    jumpbot = robot if kind == "ideal" else re40_robot
+    start = random_start(jumpbot, FloorContacts(jumpbot.air.model, mu).flat_angle, seed)
+    result = simulate(
+        jumpbot, start.controller, start.q0, start.v0, CAMPAIGN_T, phase="air", friction_coefficient=mu
+    )
+    lower, upper = jumpbot.air.limits.lower[3:], jumpbot.air.limits.upper[3:]
+    assert np.all(result.q[:, 3:] >= lower - 1e-9) and np.all(result.q[:, 3:] <= upper + 1e-9)
+    assert result.q[:, 1].min() >= -1e-9

@@ -20,6 +20,7 @@ from .phase import Phase
 __all__ = [
     "FORCE_TOLERANCE",
     "GAP_TOLERANCE",
+    "GUARD_OFFSET",
     "POINTS",
     "VELOCITY_TOLERANCE",
     "ContactMode",
@@ -34,6 +35,9 @@ GAP_TOLERANCE = 1e-9
 VELOCITY_TOLERANCE = 1e-7
 #: N, N s, m/s², m/s: how far a complementarity condition may be broken by round-off in a consistent mode.
 FORCE_TOLERANCE = 1e-10
+#: N, m, rad, m/s: the contact guards' offset — five times the tolerance, so that a mode the switch accepts
+#: starts with its force guards > 0, and a guard's event breaks its condition by this much
+GUARD_OFFSET = 5.0 * FORCE_TOLERANCE
 
 POINTS = ("tip", "heel")
 

@@ -269,10 +269,10 @@ class FloorContacts:
         return impact or abs(velocity[1]) <= VELOCITY_TOLERANCE
 
     def stops_at(self, k: int, q: np.ndarray, v: np.ndarray, impact: bool = False) -> list[int]:
-        """The bounds (−1, +1) of coordinate k that q sits on (and, outside an impact, rests at)."""
+        """The bounds (−1, +1) of coordinate k that q sits on or beyond (and, outside an impact, rests at)."""
         out = []
         for bound, limit in ((-1, self.lower[k]), (1, self.upper[k])):
-            if abs(q[k] - limit) <= GAP_TOLERANCE and (impact or abs(v[k]) <= VELOCITY_TOLERANCE):
+            if bound * (q[k] - limit) >= -GAP_TOLERANCE and (impact or abs(v[k]) <= VELOCITY_TOLERANCE):
                 out.append(bound)
         return out
 

@@ -22,7 +22,6 @@ rotor inertia, no electrical figures.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -30,6 +29,9 @@ import numpy as np
 from .parameters import ActuatorParameters
 
 __all__ = ["GearedMotors", "IdealActuators", "MotorSignals"]
+
+#: rad/s at the joint: below this speed the envelope's efficiency side and Coulomb friction blend linearly
+SMOOTH_SPEED = 1e-3
 
 
 @dataclass(frozen=True)
@@ -128,9 +130,14 @@ class GearedMotors:
             lo = -i_max
         if hi < lo:  # driven beyond what the amplifier can brake: it saturates at the nearer end
             hi = lo = i_max if hi > 0 else -i_max
-        friction = b * w + (math.copysign(c, w) if c and w != 0.0 else 0.0)
-        t_hi = hi * (driving if hi * w >= 0.0 else braking) - friction
-        t_lo = lo * (driving if lo * w >= 0.0 else braking) - friction
+        # within SMOOTH_SPEED of rest the gear's efficiency (driving η, braking 1/η) and the Coulomb friction
+        # change over linearly instead of jumping: a joint held at rest by a saturated motor keeps a smooth
+        # envelope (the integrator cannot step across a jump at ω = 0)
+        s = w / SMOOTH_SPEED
+        s = -1.0 if s < -1.0 else (1.0 if s > 1.0 else s)
+        friction = b * w + c * s
+        t_hi = hi * (driving + (braking - driving) * (max(-s, 0.0) if hi > 0.0 else max(s, 0.0))) - friction
+        t_lo = lo * (driving + (braking - driving) * (max(s, 0.0) if lo < 0.0 else max(-s, 0.0))) - friction
         return t_lo, t_hi
 
     def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:

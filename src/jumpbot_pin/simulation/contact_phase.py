@@ -37,7 +37,8 @@ from functools import partial
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.foot_contact import FORCE_TOLERANCE, POINTS, ContactMode, FloorContacts, PointContact
+from ..dynamics.contact_mode import GUARD_OFFSET
+from ..dynamics.foot_contact import POINTS, ContactMode, FloorContacts, PointContact
 from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot
 from .actuation import Actuation
 from .events import EventKind
@@ -46,9 +47,8 @@ from .phases import HybridPhase
 
 __all__ = ["ContactGuards", "ContactPhase", "EPSILON", "free_acceleration"]
 
-#: the offset of the contact guards (N, m, rad): five times the switch's tolerance, so that a mode the switch
-#: accepts starts with every value > 0, and an event (value 0) breaks its condition by more than the tolerance
-EPSILON = 5.0 * FORCE_TOLERANCE
+#: the offset of the contact guards (N, m, rad, m/s): ``GUARD_OFFSET``
+EPSILON = GUARD_OFFSET
 
 
 class ContactPhase(HybridPhase):
@@ -208,6 +208,8 @@ class ContactGuards(GuardFamily):
         self.guards = tuple(guards)
         self.terms = tuple(terms)
         self.reads_forces = any(term[0] in ("normal", "friction", "stop_force") for term in terms)
+        # (only force guards read ẏ and change with the torque: a flight's heights and margins do not)
+        self.needs_derivative = self.torque_dependent = self.reads_forces
         self.geometric = [j for j, term in enumerate(terms) if term[0] in ("height", "margin", "slip")]
 
     def watch(self, y, values, bad, latch, offset, onsets):

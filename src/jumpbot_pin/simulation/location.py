@@ -1,13 +1,13 @@
 """Event location: where inside an accepted step a guard reached zero, by Brent's method on the dense output.
 
 For a step t₀ → t₀ + h with dense output y(θ) (θ ∈ [0, 1], 4th order) and a guard g_i that is ≤ 0 at the
-step end, θ_i is the root of θ ↦ g_i(t₀ + θh, y(θ)) (``brentq``, xtol = rtol = 1e-15); θ_i = 0 when g_i is
-already ≤ 0 at the step start, and θ_i = 1 when the dense output stays above zero (the guard is ≤ 0 only
-at the step end) or the guard's family says the onset belongs to the step end. The event is the earliest
-θ; every guard within ``SAME_TIME`` of it fires with it; :func:`refine` then finds the first root again
-on the 5th-order solution the event state is computed with. A guard ≤ 0 at the step start (latched: a point
-that has just left the floor) that rises above zero within the step and comes back is located where it comes
-back (the first positive point of a scan of the dense output brackets the root).
+step end, θ_i is the root of θ ↦ g_i(t₀ + θh, y(θ)) (``brentq``, xtol = rtol = 1e-15); θ_i = 1 when the
+dense output stays above zero (the guard is ≤ 0 only at the step end) or the guard's family says the onset
+belongs to the step end. A guard already ≤ 0 at the step start is a latched one (a point that has just left
+the floor starts at 0; its family fires it below −ε): located where it comes back after rising above
+round-off within the step, else where g_i + ε reaches 0, its firing level. The event is the earliest θ;
+every guard within ``SAME_TIME`` of it fires with it; :func:`refine` then finds the first root again on the
+5th-order solution the event state is computed with.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
+from ..dynamics.contact_mode import GUARD_OFFSET
 from .phases import HybridPhase
 
 __all__ = ["SAME_TIME", "locate", "refine"]
@@ -41,7 +42,7 @@ def locate(
             roots.append((1.0, i))
             continue
         if value(0.0, i) <= 0.0:
-            theta = _after_excursion(value, i)
+            theta = _latched_root(value, i)
         elif value(1.0, i) > 0.0:  # the dense output stays above: take the step end, where the guard is ≤ 0
             theta = 1.0
         else:
@@ -56,35 +57,32 @@ def locate(
 #: points of the dense output scanned for a latched guard's excursion above zero: geometric near the start
 #: (a point leaving with a tiny speed comes back within nanoseconds), then uniform
 SCAN = np.unique(np.concatenate((2.0 ** np.arange(-40.0, -5.0), np.linspace(0.0, 1.0, 33)[1:])))
+#: a latched guard's excursion counts when it rises above this (round-off of a height such as q2 + r_z(q3))
+ROUND_OFF = 1e-15
 
 
-def _after_excursion(value, i: int) -> float:
-    """θ of a latched guard (≤ 0 at the step start) that went above zero and came back within the step.
+def _latched_root(value, i: int) -> float:
+    """θ of a latched guard (≤ 0 at the step start: it started at 0), whose family found it below −ε.
 
-    A point released on the floor with no speed may rise for a moment and strike again in the same step:
-    the event is where it comes back down, after its first positive value on the scan; 0 if it never rises.
+    If it rose above round-off within the step and came back (a point let go that strikes again), the
+    event is where it comes back, bracketed by the first clearly positive point of a scan of the dense
+    output; otherwise (it sank at once) where it reaches −ε, its firing level (Brent's method on g + ε).
     """
     rising = None
     for theta in SCAN:
         g = value(float(theta), i)
         if rising is None:
-            if g > 0.0:
+            if g > ROUND_OFF:
                 rising = float(theta)
         elif g <= 0.0:
             return brentq(value, rising, float(theta), args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
-    return 0.0
 
+    def shifted(theta: float, j: int) -> float:
+        return value(theta, j) + GUARD_OFFSET
 
-def _right_of_jump(value, i: int, theta: float) -> float:
-    """θ itself, or the nearest θ above it where the guard is ≤ 0 when the guard jumps there.
-
-    (A controller that switches its law at that instant: the value there is still > 0.)
-    """
-    for _ in range(16):
-        if theta >= 1.0 or value(theta, i) <= 0.0:
-            return theta
-        theta = float(np.nextafter(theta, 2.0))
-    return theta
+    if shifted(0.0, i) <= 0.0 or shifted(1.0, i) > 0.0:
+        return 0.0 if shifted(0.0, i) <= 0.0 else 1.0
+    return brentq(shifted, 0.0, 1.0, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
 
 
 def refine(
@@ -109,4 +107,16 @@ def refine(
             return _right_of_jump(lambda x, _: value(x), i, root)
     except ValueError:
         pass
+    return theta
+
+
+def _right_of_jump(value, i: int, theta: float) -> float:
+    """θ itself, or the nearest θ above it where the guard is ≤ 0 when the guard jumps there.
+
+    (A controller that switches its law at that instant: the value there is still > 0.)
+    """
+    for _ in range(16):
+        if theta >= 1.0 or value(theta, i) <= 0.0:
+            return theta
+        theta = float(np.nextafter(theta, 2.0))
     return theta
