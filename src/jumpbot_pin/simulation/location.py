@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 from ..dynamics.contact_mode import GUARD_OFFSET
 from .phases import HybridPhase
 
-__all__ = ["SAME_TIME", "locate", "refine"]
+__all__ = ["SAME_TIME", "earlier_crossings", "locate", "refine"]
 
 #: s; events this close are handled together.
 SAME_TIME = 1e-12
@@ -120,3 +120,41 @@ def _right_of_jump(value, i: int, theta: float) -> float:
             return theta
         theta = float(np.nextafter(theta, 2.0))
     return theta
+
+
+def earlier_crossings(
+    phase: HybridPhase, t0: float, y0: np.ndarray, h: float, k1: np.ndarray, theta: float
+) -> tuple[list[int], float]:
+    """Guards below −ε at the event state y(θ) that crossed zero before it, and the θ of the earliest.
+
+    ([], θ) when there is none. A joint can pass its stop and come back inside one step, unseen at the step
+    ends; if another guard's event falls inside that dip, the state there is past the stop. A guard not
+    latched and below −ε at the event state (heights, margins, slip speeds: not forces, which a controller's
+    law switch can make jump) is located on [0, θ] by Brent's method.
+    """
+    stepper = phase.stepper
+    y = stepper.solution(t0, y0, theta * h, k1)
+    values = phase.guard_values(y, stepper.rhs(t0 + theta * h, y))
+    below = np.flatnonzero(values < -GUARD_OFFSET).tolist()
+    past = [i for i in below if not phase.active[i] and _geometric(phase, i)]
+    if not past:
+        return [], theta
+
+    def value(theta_: float, i: int) -> float:
+        return phase.guard_value(i, t0 + theta_ * h, stepper.solution(t0, y0, theta_ * h, k1))
+
+    roots = []
+    for i in past:
+        if value(0.0, i) > 0.0:
+            root = brentq(value, 0.0, theta, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=100)
+            roots.append((_right_of_jump(value, i, root), i))
+    if not roots:
+        return [], theta
+    first = min(r for r, _ in roots)
+    return [i for r, i in roots if (r - first) * h <= SAME_TIME], first
+
+
+def _geometric(phase: HybridPhase, i: int) -> bool:
+    """Whether guard i is a function of the state alone (a height, a margin, a slip speed), not of a force."""
+    family, j = phase.family_of(i)
+    return not family.needs_derivative or j in getattr(family, "geometric", ())

@@ -40,7 +40,7 @@ from .actuation import Actuation
 from .contact_switch import PhaseSet
 from .events import EndDetails, EventKind
 from .guards import Guard
-from .location import SAME_TIME, locate, refine
+from .location import SAME_TIME, earlier_crossings, locate, refine
 from .log import Log
 from .phases import HybridPhase
 from .result import SimulationResult
@@ -225,6 +225,9 @@ class HybridSimulator:
             t_event, y_event = t, y
         else:
             theta = refine(self.phase, t, y, hs, k1, theta, first[0])
+            earlier, theta = earlier_crossings(self.phase, t, y, hs, k1, theta)
+            if earlier:
+                first = earlier
             t_event = t + theta * hs
             y_event = stepper.solution(t, y, theta * hs, k1)
         if t_event - self.last_event_time <= SAME_TIME:
