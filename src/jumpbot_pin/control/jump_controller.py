@@ -49,6 +49,9 @@ from .flat_stance import FlatFootLaw
 
 __all__ = ["FINISHES", "JumpMode", "LandingSettings", "JumpController"]
 
+#: s: the longest a braking profile may last (a touchdown almost at rest would otherwise plan for ever)
+MAX_BRAKE_TIME = 1.0
+
 #: How a landing ends: on the whole foot, or on the toe tip (the paper's point foot).
 FINISHES = ("flat", "tiptoe")
 
@@ -309,7 +312,7 @@ class JumpController:
         if ep.landing_height is None:  # the first touchdown
             ep.touchdown_time = t
             dz = min(vz, 0.0)
-            duration = max(settings.min_duration, 2.2 * settings.depth / max(-dz, 1e-6))
+            duration = min(max(settings.min_duration, 2.2 * settings.depth / max(-dz, 1e-6)), MAX_BRAKE_TIME)
             ep.rest_height = z - settings.depth
             ep.landing_height = Quintic.fit(duration, (z, dz, 0.0), (ep.rest_height, 0.0, 0.0))
             ep.trunk_hold = trunk
@@ -343,8 +346,14 @@ class JumpController:
             middle = q[0] + 0.5 * float(self.foot.heel_offset(q[2])[0])
             # brake what is left of the fall over ``flat_depth`` (at least min_duration), then rise
             fall = max(-vz, 0.0)
-            brake = max(settings.min_duration, 2.2 * settings.flat_depth / max(fall, 1e-6))
-            low = z - (settings.flat_depth if fall > 0.1 else 0.0)
+            falling = fall > 0.1  # (m/s) else: at rest already, nothing to brake
+            brake = (
+                max(settings.min_duration, 2.2 * settings.flat_depth / fall)
+                if falling
+                else settings.min_duration
+            )
+            brake = min(brake, MAX_BRAKE_TIME)
+            low = z - (settings.flat_depth if falling else 0.0)
             start = (np.array([x, z, trunk]), np.array([vx, vz, trunk_rate]), np.zeros(3))
             held = np.array([x, low, trunk])
             ep.stand = Quintic.fit(brake, start, (held, np.zeros(3), np.zeros(3)))

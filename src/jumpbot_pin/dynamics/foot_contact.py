@@ -330,7 +330,7 @@ class FloorContacts:
         if lift is not None:
             modes.sort(key=lambda mode: mode.point(lift).down)
         if phase is not None:
-            modes = [mode for mode in modes if mode.phase == phase] or modes
+            modes = [mode for mode in modes if mode.phase == phase] or modes  # (none of it: every mode)
         return self._first(modes, q, v, free_acceleration, minv, False, exclude)
 
     def impact(self, q: np.ndarray, v_before: np.ndarray) -> ContactSolution:

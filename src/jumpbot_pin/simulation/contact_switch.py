@@ -325,12 +325,12 @@ class ContactSwitch:
         phase = mode.phase
         lifted = [name for name in POINTS if old.point(name).down and not mode.point(name).down]
         if lifted and phase is Phase.AIR:
-            name = lifted[0]
             left = log.contact[-1] if log.contact else np.zeros(4)  # the row just before the switch
-            force = left[:2] if name == "tip" else left[2:]
-            x = float(floor.point_state(name, q, v)[0][0])
+            force = left[:2] + left[2:]  # the whole foot's (tip and heel)
             log.event(
-                t, EventKind.LIFTOFF, LiftoffDetails(float(force[0]), float(force[1]), x, at_sample=at_sample)
+                t,
+                EventKind.LIFTOFF,
+                LiftoffDetails(float(force[0]), float(force[1]), float(q[0]), at_sample=at_sample),
             )
         for name in POINTS:
             before, after = old.point(name), mode.point(name)

@@ -144,7 +144,7 @@ class LiftoffDetails(GuardDetails):
     """The foot leaves the floor.
 
     Attributes:
-        Fx, Fz: the ground reaction at that instant, N.
+        Fx, Fz: the floor's force on the whole foot (tip and heel) just before, N.
         x: where the tip was, m.
         immediate: at once after a touchdown (Fz ≤ 0 right after the impact).
     """
