@@ -332,25 +332,31 @@ class ContactSwitch:
                 EventKind.LIFTOFF,
                 LiftoffDetails(float(force[0]), float(force[1]), float(q[0]), at_sample=at_sample),
             )
+        flat_foot = old.tip.down and old.heel.down and mode.tip.down and mode.heel.down
         for name in POINTS:
             before, after = old.point(name), mode.point(name)
             x = float(floor.point_state(name, q, v)[0][0])
+            if flat_foot and name == "heel":
+                continue  # the flat foot slides or sticks as one body: logged once, as the foot's
             if before.down and not after.down and phase is not Phase.AIR:
                 kind = EventKind.TIP_LIFT if name == "tip" else EventKind.HEEL_LIFT
                 log.event(t, kind, ContactDetails(name, x, phase, at_sample=at_sample))
             elif not before.down and after.down and name not in arriving:
                 self._log_resting_strike(t, name, q, v, log)
             elif before.down and after.down and before is not after:
+                who = "foot" if flat_foot else name
                 if after is PointContact.STICK:
-                    log.event(t, EventKind.STICK, ContactDetails(name, x, phase, at_sample=at_sample))
+                    log.event(t, EventKind.STICK, ContactDetails(who, x, phase, at_sample=at_sample))
                 else:
                     force = new.tip_force if name == "tip" else new.heel_force
+                    if flat_foot:
+                        force = new.tip_force + new.heel_force
                     fz = float(force[1])
                     ratio = abs(float(force[0])) / fz if fz > 0.0 else float("inf")
                     log.event(
                         t,
                         EventKind.SLIP,
-                        SlipDetails(float(force[0]), fz, ratio, floor.mu, name, at_sample=at_sample),
+                        SlipDetails(float(force[0]), fz, ratio, floor.mu, who, at_sample=at_sample),
                     )
         engaged_before = set(old.stops)
         engaged_after = set(mode.stops)

@@ -25,6 +25,7 @@ is the same).
                                       energy_loss
     stop_release  JointLimitDetails   joint, bound, limit, value [, at_sample]
     slip          SlipDetails         Fx, Fz, ratio = |Fx|/Fz, mu, point [, at_sample] N, N, -, -
+                                      (point "tip", "heel", or "foot": the flat foot as one body)
     torque_limit  TorqueLimitDetails  joint, requested, limit                         N m
     end           EndDetails          reason ("t_final" or the kind that stopped the run)
 """
