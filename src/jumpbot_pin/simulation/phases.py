@@ -224,7 +224,32 @@ class HybridPhase:
         return onsets
 
 
-class GroundPhase(HybridPhase):
+class PinnedPhase(HybridPhase):
+    """A phase with the foot tip pinned at ``pivot``: its state is the air coordinates from ``first`` on.
+
+    The coordinates before ``first`` (and their rates) are those of the pinned foot, kept in a buffer.
+    """
+
+    first = 2
+
+    def pin_at(self, pivot) -> None:
+        """Pin the foot tip at ``pivot`` = (x, z), m."""
+        self.pivot = np.array(pivot, dtype=float)
+        self._q[:2] = self.pivot
+
+    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """(q, q̇) from coordinate ``first`` on, the tip pinned at (q1, q2)."""
+        self.pin_at(q[:2])
+        return np.concatenate((q[self.first :], v[self.first :]))
+
+    def air_q(self, y: np.ndarray) -> np.ndarray:
+        """Air configuration (6,) in a buffer of this phase."""
+        q = self._q
+        q[self.first :] = y[: 6 - self.first]
+        return q
+
+
+class GroundPhase(PinnedPhase):
     """Stance: the 4-DOF model with the foot tip pinned at ``pivot`` (2,) on the floor."""
 
     phase = Phase.GROUND
@@ -238,25 +263,9 @@ class GroundPhase(HybridPhase):
         self.pivot = np.zeros(2)
         self._q = np.zeros(6)  # air configuration buffer, the pivot in [0:2]
 
-    def pin_at(self, pivot: np.ndarray) -> None:
-        """Pin the foot tip at ``pivot`` = (x, z), m."""
-        self.pivot = np.array(pivot, dtype=float)
-        self._q[:2] = self.pivot
-
-    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(q3 … q6, q̇3 … q̇6), the tip pinned at (q1, q2)."""
-        self.pin_at(q[:2])
-        return np.concatenate((q[2:], v[2:]))
-
     def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh (q (6,), v (6,)): the tip at the pivot, at rest."""
         return pad_ground_state(y[:4], y[4:], self.pivot)
-
-    def air_q(self, y: np.ndarray) -> np.ndarray:
-        """Air configuration (6,) in a buffer of this phase."""
-        q = self._q
-        q[2:] = y[:4]
-        return q
 
     def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
         """(tip (Fx, Fz), heel (0, 0), no stop forces) at the ground state y moving with ẏ = dy, N."""
@@ -302,7 +311,7 @@ def flat_foot_model(robot: Jumpbot, foot_angle: float) -> pin.Model:
     return model
 
 
-class FlatPhase(HybridPhase):
+class FlatPhase(PinnedPhase):
     """The foot flat on the floor, both points sticking: the 3-DOF model of the joints, the foot fixed.
 
     y = (q4, q5, q6, q̇4, q̇5, q̇6) (6,) on :func:`flat_foot_model`, the tip at ``pivot``, the foot at its flat
@@ -316,6 +325,7 @@ class FlatPhase(HybridPhase):
     """
 
     phase = Phase.FLAT
+    first = 3
 
     def __init__(
         self,
@@ -335,16 +345,6 @@ class FlatPhase(HybridPhase):
         self._v = np.zeros(6)
         self._a = np.zeros(6)
 
-    def pin_at(self, pivot) -> None:
-        """Pin the foot's tip at ``pivot`` = (x, z), m."""
-        self.pivot = np.array(pivot, dtype=float)
-        self._q[:2] = self.pivot
-
-    def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(q4 … q6, q̇4 … q̇6), the tip pinned at (q1, q2)."""
-        self.pin_at(q[:2])
-        return np.concatenate((q[3:], v[3:]))
-
     def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh (q (6,), v (6,)): the foot fixed flat at the pivot."""
         q = self._q.copy()
@@ -352,12 +352,6 @@ class FlatPhase(HybridPhase):
         v = np.zeros(6)
         v[3:] = y[3:]
         return q, v
-
-    def air_q(self, y: np.ndarray) -> np.ndarray:
-        """Air configuration (6,) in a buffer of this phase."""
-        q = self._q
-        q[3:] = y[:3]
-        return q
 
     def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
         """(tip (2,), heel (2,), no stop forces) of the floor at y moving with ẏ = dy, N."""
