@@ -147,3 +147,13 @@ def test_the_row_before_a_lift_off_at_a_sample_is_its_left_limit(robot):
     np.testing.assert_array_equal(result.tau[before], result.tau[previous])
     assert result.grf[before, 1] > 0.0 and liftoff.details["Fz"] == pytest.approx(result.grf[before, 1])
     assert not np.array_equal(result.tau[after], result.tau[before])  # the controller asked again, in the air
+
+
+@pytest.mark.parametrize("actuators", ["ideal", "re40"])
+def test_a_low_jump_keeps_its_crouch_in_flight_and_lands(actuators):
+    """A 0.04 m jump flies 0.18 s: a leg straightened in flight would reach the floor 15 ms after lift-off."""
+    import jumpbot_pin
+
+    s = run_jump(jumpbot_pin.load(actuators=actuators), JumpTarget(height=0.04), t_final=2.0).summary
+    assert s["landed"] and s["finish"] == "flat" and not s["fell"]
+    assert s["flight_time_s"] > 0.15  # a flight, not a stumble

@@ -87,7 +87,9 @@ class LandingSettings:
             the tip touches down first, the heel a little above the floor.
         foot_turn_time: time to turn the foot in flight, s (capped to 60 % of the predicted flight time).
         landing_pose: (knee, hip) at touchdown with ``finish="flat"``, rad: a leg straight enough that the
-            heel strike loads the tip too (a deeper crouch makes the foot rock onto its heel).
+            heel strike loads the tip too (a deeper crouch makes the foot rock onto its heel); in a flight
+            shorter than ``short_flight`` (s) a knee bent more at lift-off keeps that bend, and the hip bends
+            as much more.
         flat_depth: how far the COG sinks on the flat foot while the rest of the fall is braked, m.
         zmp_margin: on the flat foot the ZMP is kept this share of the foot's length inside its ends.
         stand_duration: time to move the COG from the heel strike to the standing pose, s.
@@ -107,6 +109,7 @@ class LandingSettings:
     finish: str = "flat"
     flat_margin: float = 0.03
     landing_pose: tuple[float, float] = (0.9, -0.6)
+    short_flight: float = 0.19
     flat_depth: float = 0.06
     zmp_margin: float = 0.2
     foot_turn_time: float = 0.15
@@ -126,6 +129,7 @@ class LandingSettings:
             "flight_stop_time",
             "flat_margin",
             "flat_depth",
+            "short_flight",
             "zmp_margin",
             "foot_turn_time",
             "stand_duration",
@@ -289,7 +293,11 @@ class JumpController:
             ep.stop = Quintic.fit(duration, (q[3:], v[3:], a0), (q[3:], np.zeros(3), np.zeros(3)))
             if self.landing.finish == "flat":  # the knee and hip go to the landing pose, the foot turns flat
                 turn = min(self.landing.foot_turn_time, 0.6 * flight_time)
-                land = np.array([q[3], *self.landing.landing_pose])
+                # (in a short flight, never straighter than at lift-off: the crouched leg would reach for the
+                # floor; the hip bends as much more as the knee, which keeps the trunk about as it was)
+                knee, hip = self.landing.landing_pose
+                bend = max(q[4] - knee, 0.0) if flight_time < self.landing.short_flight else 0.0
+                land = np.array([q[3], knee + bend, hip - bend])
                 ep.stop = Quintic.fit(turn, (q[3:], v[3:], a0), (land, np.zeros(3), np.zeros(3)))
                 target = self.foot.flat_angle - self.landing.flat_margin
                 # (from the foot's acceleration under the last ground command, q̈3 ≈ −q̈4: no torque step)
