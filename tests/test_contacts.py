@@ -630,3 +630,12 @@ def test_reviewed_starts_run_through(robot, re40_robot, kind, seed, mu):
     lower, upper = jumpbot.air.limits.lower[3:], jumpbot.air.limits.upper[3:]
     assert np.all(result.q[:, 3:] >= lower - 1e-9) and np.all(result.q[:, 3:] <= upper + 1e-9)
     assert result.q[:, 1].min() >= -1e-9
+
+
+def test_a_jam_is_a_stick_event_flagged_in_its_details():
+    from jumpbot_pin.simulation.events import ContactDetails, EventKind, details_from_json
+
+    details = ContactDetails("heel", -0.1, "heel", jam=True)
+    assert details.to_json() == {"point": "heel", "x": -0.1, "phase": "heel", "jam": True}
+    assert details_from_json(EventKind.STICK, details.to_json()) == details
+    assert "jam" not in ContactDetails("tip", 0.0, "ground").to_json()  # (a plain stick has no flag)

@@ -12,7 +12,7 @@ At an event of a :class:`~.contact_phase.ContactGuards` guard at (t, y) the swit
    mode re-chosen under its torque, until the phase stays (at most :data:`MAX_CONTROLLER_CALLS` times).
    When no mode is consistent (Painlevé's paradox: a slipping point that would have to be pulled to slide
    and would sink if let go), the slip is stopped by an impulse (Génot and Brogliato's "impact without
-   collision": the velocity-level problem with the point sticking), logged as "stick" with point "jam",
+   collision": the velocity-level problem with the point sticking), logged as "stick" with ``jam``,
    and the mode is chosen again;
 4. logs what changed (lift-off, touchdown, heel strike, tip or heel lift, slip, stick, joint stop, stop
    release) and the row just after (the right limit), and enters the mode's phase with the state put on its
@@ -194,12 +194,12 @@ class ContactSwitch:
             # would sink): the slip is stopped by an impulse (an impact without collision), then choose again.
             jam = floor.impact(q, v)
             if jam.consistent and not np.array_equal(jam.result, v):
+                stuck = [name for name in POINTS if jam.mode.point(name) is PointContact.STICK] or ["tip"]
+                x = float(floor.point_state(stuck[0], q, v)[0][0])
                 v = jam.result.copy()
-                log.event(
-                    t,
-                    EventKind.STICK,
-                    ContactDetails("jam", float(q[0]), jam.mode.phase, at_sample=at_sample),
-                )
+                point = "foot" if len(stuck) == 2 else stuck[0]
+                details = ContactDetails(point, x, jam.mode.phase, at_sample=at_sample, jam=True)
+                log.event(t, EventKind.STICK, details)
                 solution = self._choose(t, old, q, v, solution.mode.phase, release=release, final=final)
         self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample)
         target = self.phases.for_mode(solution.mode, q)

@@ -16,7 +16,7 @@ is the same).
                                       energy_loss
     tip_lift      ContactDetails      point, x, phase [, at_sample]                   x of the point, m
     heel_lift     ContactDetails      point, x, phase [, at_sample]
-    stick         ContactDetails      point, x, phase [, at_sample]
+    stick         ContactDetails      point, x, phase [, at_sample] [, jam]
     heel_contact  ContactDetails      point, x, phase [, at_sample]  (files before 0.3: the heel touched)
     fall          ContactDetails      point, x, phase [, at_sample]
     joint_limit   JointLimitDetails   joint, bound ("lower"/"upper"), limit, value    m or rad
@@ -207,15 +207,17 @@ class StopDetails(EventDetails):
 class ContactDetails(GuardDetails):
     """A contact changes without an impact, or another named point reaches the floor.
 
-    Kinds: "tip_lift", "heel_lift", "stick" (the point "jam": a slip stopped by an impulse), "fall";
+    Kinds: "tip_lift", "heel_lift", "stick" (``jam``: a slip stopped by an impulse), "fall";
     files before 0.3 also have "heel_contact".
 
-    The point's name, its x (m) and the phase it happened in.
+    The point's name ("tip", "heel", "foot" for the flat foot, or a fall point), its x (m) and the phase it
+    happened in.
     """
 
     point: str
     x: float
     phase: Phase
+    jam: bool = flag()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "phase", Phase(self.phase))
