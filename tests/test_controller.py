@@ -56,6 +56,11 @@ def test_eq9_10_fast_path_matches_a_transcription_and_realises_the_control_accel
         {"balance_poles": (-1.0, 2.0, -3.0)},
         {"kp_height": float("nan")},
         {"balance_poles": (-1.0, -2.0)},
+        {"finish": "knees"},
+        {"landing_pose": (0.9,)},
+        {"landing_pose": (0.9, float("inf"))},
+        {"flat_margin": 0.0},
+        {"zmp_margin": -0.1},
     ],
 )
 def test_bad_landing_settings_are_refused(settings):

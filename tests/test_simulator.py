@@ -318,19 +318,8 @@ def test_save_load_round_trip_is_exact(robot, tmp_path, flight):
     for original in (result, flight):
         path = original.save(tmp_path / "run")
         loaded = SimulationResult.load(path)
-        for name in (
-            "t",
-            "phase",
-            "q",
-            "v",
-            "tau",
-            "grf",
-            "com",
-            "com_velocity",
-            "zmp",
-            "energy",
-            "torque_clips",
-        ):
+        assert "heel_force" in SimulationResult._ARRAYS
+        for name in SimulationResult._ARRAYS:  # every array a result holds
             np.testing.assert_array_equal(getattr(loaded, name), getattr(original, name))
         assert loaded.events == original.events
         assert loaded.settings == original.settings

@@ -143,6 +143,9 @@ class LandingSettings:
         poles = self.balance_poles
         if len(poles) != 3 or not all(is_real(p) and math.isfinite(p) and p < 0 for p in poles):
             raise InvalidArgumentError("balance_poles", "expected three finite negative numbers (1/s)", poles)
+        pose = self.landing_pose
+        if len(pose) != 2 or not all(is_real(a) and math.isfinite(a) for a in pose):
+            raise InvalidArgumentError("landing_pose", "expected two finite angles (knee, hip), rad", pose)
         if self.finish not in FINISHES:
             raise InvalidArgumentError("finish", f"expected one of {FINISHES}", self.finish)
 

@@ -18,10 +18,8 @@ from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot
 from .events import ContactDetails, EventKind, JointLimitDetails
 from .guards import Guard, GuardFamily
 
-__all__ = ["FALL_POINTS", "HEEL", "JointLimits", "PointHeights"]
+__all__ = ["FALL_POINTS", "JointLimits", "PointHeights"]
 
-#: The point whose contact with the floor is an ordinary "heel_contact".
-HEEL = "heel"
 #: Points whose contact with the floor is a "fall".
 FALL_POINTS = ("ankle_point", "knee_point", "hip_point", "trunk_top")
 

@@ -256,9 +256,6 @@ class GroundPhase(PinnedPhase):
 
     def __init__(self, robot: Jumpbot, actuation: Actuation, sampled: bool, rtol: float, atol: float):
         super().__init__(robot.ground.model, actuation.ground_tau, actuation, sampled, rtol, atol)
-        self.air_model = robot.air.model
-        self.air_data = self.air_model.createData()
-        self.air_tau = actuation.air_tau
         self.contact = robot.contact()
         self.pivot = np.zeros(2)
         self._q = np.zeros(6)  # air configuration buffer, the pivot in [0:2]
