@@ -114,6 +114,10 @@ class FloorContacts:
         x0, z0 = self.r0
         return np.array([c * x0 - s * z0, s * x0 + c * z0])
 
+    def flat_angle_near(self, q3: float) -> float:
+        """The foot angle nearest q3 at which the foot lies flat: ``flat_angle`` + kπ (k odd: upside down)."""
+        return self.flat_angle + math.pi * round((q3 - self.flat_angle) / math.pi)
+
     def heel(self, q: np.ndarray) -> np.ndarray:
         """World (x, z) of the heel, (2,), m."""
         return q[:2] + self.heel_offset(q[2])

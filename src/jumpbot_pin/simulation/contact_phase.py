@@ -31,7 +31,6 @@ latched; if it goes below −ε while latched (it was released with no speed and
 
 from __future__ import annotations
 
-import math
 from functools import partial
 
 import numpy as np
@@ -91,9 +90,7 @@ class ContactPhase(HybridPhase):
     def anchor_at(self, q: np.ndarray) -> None:
         """Record where the sticking points are held (their positions at q)."""
         self.anchors = {"tip": q[:2].copy(), "heel": self.floor.heel(q)}
-        # the flat foot's angle: the root of r_z(q3) = 0 nearest to q3 (flat, or flat + π: upside down)
-        flat = self.floor.flat_angle
-        self.foot_angle = flat + math.pi * round((q[2] - flat) / math.pi)
+        self.foot_angle = self.floor.flat_angle_near(q[2])  # (the flat foot's angle, maybe upside down)
 
     def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(q, q̇) (12,) put on the mode's constraints (the anchors taken at q)."""

@@ -127,7 +127,6 @@ class ContactSwitch:
     """The reset map of the contact guards (see the module); ``phases`` gives the phase of each mode."""
 
     def __init__(self, robot: Jumpbot, actuation: Actuation, phases: PhaseSet) -> None:
-        self.robot = robot
         self.actuation = actuation
         self.phases = phases
         self.kinetic = robot.air.kinetic_energy
@@ -211,8 +210,7 @@ class ContactSwitch:
         tip = floor.touching("tip", q, v, impact=True)
         heel = floor.touching("heel", q, v, impact=True)
         if tip and heel:
-            flat = floor.flat_angle
-            q[1], q[2] = 0.0, flat + np.pi * round((q[2] - flat) / np.pi)
+            q[1], q[2] = 0.0, floor.flat_angle_near(q[2])
         elif tip:
             q[1] = 0.0
         elif heel:
