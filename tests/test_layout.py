@@ -24,14 +24,15 @@ LAYERS = {
     "motors": 2,
     "dynamics": 3,
     "planning": 4,
-    "control": 5,
-    "simulation": 6,
-    "jump": 7,
-    "output": 8,
-    "cli": 9,
-    "__main__": 10,
-    "compat": 10,
-    "__init__": 10,
+    "optimization": 5,
+    "control": 6,
+    "simulation": 7,
+    "jump": 8,
+    "output": 9,
+    "cli": 10,
+    "__main__": 11,
+    "compat": 11,
+    "__init__": 11,
 }
 
 

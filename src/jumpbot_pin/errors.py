@@ -17,6 +17,8 @@ __all__ = [
     "JumpPlanningError",
     "ViewerError",
     "ResultFileError",
+    "OptimizerUnavailableError",
+    "OptimizationError",
 ]
 
 
@@ -154,3 +156,37 @@ class ResultFileError(InvalidArgumentError):
 
     def __reduce__(self):
         return (type(self), (self.path, self.member, self.problem))
+
+
+class OptimizerUnavailableError(JumpbotError):
+    """The jump optimiser cannot run here: its optional dependency (CasADi, pinned) is missing or another version.
+
+    Attributes:
+        problem: what is missing and how to install it.
+    """
+
+    def __init__(self, problem: str) -> None:
+        self.problem = problem
+        super().__init__(problem)
+
+
+class OptimizationError(JumpbotError):
+    """The jump optimiser found no plan that meets its constraints.
+
+    Attributes:
+        status: IPOPT's return status (e.g. "Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded").
+        iterations: IPOPT iterations done. violation: largest constraint violation of the last iterate.
+        problem: short description.
+    """
+
+    def __init__(self, problem: str, status: str, iterations: int, violation: float) -> None:
+        self.problem = problem
+        self.status = status
+        self.iterations = iterations
+        self.violation = violation
+        super().__init__(
+            f"{problem} (IPOPT: {status} after {iterations} iterations, largest violation {violation:.2e})"
+        )
+
+    def __reduce__(self):
+        return (type(self), (self.problem, self.status, self.iterations, self.violation))

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidArgumentError
 from .parameters import ActuatorParameters
 
 __all__ = ["GearedMotors", "IdealActuators", "MotorSignals"]
@@ -68,6 +69,11 @@ class IdealActuators:
     def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """(τ_min (n,), τ_max (n,)) at joint speeds ω (n,), N m: ∓ the limit."""
         return -self.limit, self.limit.copy()
+
+    def linear_envelope(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cap, stall, slope) (each (n,)) of the box: |τ| ≤ cap; no voltage line (stall = ∞, slope = 0)."""
+        n = len(self.limit)
+        return self.limit.copy(), np.full(n, np.inf), np.zeros(n)
 
     def clip(self, tau: list[float], omega: list[float]) -> tuple[list[float], bool]:
         """(τ within the envelope, whether the envelope bound) for torques and speeds as Python floats."""
@@ -139,6 +145,23 @@ class GearedMotors:
         t_hi = hi * (driving + (braking - driving) * (max(-s, 0.0) if hi > 0.0 else max(s, 0.0))) - friction
         t_lo = lo * (driving + (braking - driving) * (max(s, 0.0) if lo < 0.0 else max(-s, 0.0))) - friction
         return t_lo, t_hi
+
+    def linear_envelope(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(cap, stall, slope) (each (n,)): the driving side's lines, a convex inner bound of the envelope.
+
+        −cap ≤ τ ≤ cap (the current limit, N η k_t I_max) and −stall − slope ω ≤ τ ≤ stall − slope ω (the
+        supply's line, N η k_t U / R and N² η k_t² / R), N m and N m s/rad. Where the load drives the motor
+        the envelope is wider (N k_t / η); the lines use η there too, so they lie inside the envelope. Gear
+        friction is not in them: raises InvalidArgumentError when it is configured.
+        """
+        if any(b or c for *_, b, c in self._joints):
+            raise InvalidArgumentError(
+                "gear friction", "the linear envelope assumes no gear friction (viscous and Coulomb 0)", True
+            )
+        cap = np.array([n * eta * kt * i_max for n, eta, kt, _, _, i_max, _, _ in self._joints])
+        stall = np.array([n * eta * kt * u / r for n, eta, kt, r, u, _, _, _ in self._joints])
+        slope = np.array([n * eta * kt * kt * n / r for n, eta, kt, r, _, _, _, _ in self._joints])
+        return cap, stall, slope
 
     def torque_limits(self, omega) -> tuple[np.ndarray, np.ndarray]:
         """(τ_min (n,), τ_max (n,)) at joint speeds ω (n,) rad/s, N m."""

@@ -1,0 +1,150 @@
+"""The paper's computed-torque controller following an optimal jump: :class:`PlanTracker`.
+
+The plan's joint motion (q4..q6, with q̇ and q̈ of its dense reference) is the desired motion of Eqs. 9-10:
+
+    q̈2c = q̈2d + kp (q2d − q2) + kd (q̇2d − q̇2),   τ = Eq. 9 of the phase's model,
+
+with the passive coordinates handled by Eq. 6 — q3 on the tip hinge (push-off, and a tip-only touchdown);
+in the air q1..q3, the foot's angle q3 steered indirectly, through Eq. 6, by the ankle —, and on the flat foot (no passive coordinate) τ = H₃₃ q̈2c + b₃ of the air model with
+the foot held (q̇1..3 = q̈1..3 = 0). The push-off and the flight follow the plan's clock (the reference is
+continuous at the planned lift-off whenever the simulated one happens); the landing's reference starts at
+the simulated touchdown. After the plan's end the final pose is held.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from ..checks import is_real
+from ..dynamics.jumpbot import Jumpbot, Phase
+from ..errors import InvalidArgumentError
+from ..optimization.plan import OptimalPlan
+from ..planning.polynomials import Quintic
+from .computed_torque import PartitionedComputedTorque, TrackingGains
+
+__all__ = ["PlanTracker", "ROLL_RATE"]
+
+#: rad/s: on the tip after a touchdown the foot rolls onto its heel at this rate
+ROLL_RATE = 2.0
+
+
+class PlanTracker:
+    """Eqs. 9-10 following an :class:`~jumpbot_pin.optimization.plan.OptimalPlan` (see the module).
+
+    Args:
+        robot: the :class:`~jumpbot_pin.dynamics.Jumpbot` (its models carry the armature).
+        plan: the optimal jump. gains: Eq. (10)'s gains.
+        touchdown_tilt: in flight the foot is turned this much short of the plan's (flat) angle, rad,
+            reached smoothly over the flight: the tip touches down first and the foot rolls onto its heel
+            milliseconds later (a flat touchdown is not robust: whichever point is a millimetre lower hits
+            first, and a heel first throws the foot round).
+
+    Attributes:
+        mode: "push_off", "flight", "landing" or "hold" — what the last call did.
+    """
+
+    def __init__(
+        self,
+        robot: Jumpbot,
+        plan: OptimalPlan,
+        gains: TrackingGains | None = None,
+        touchdown_tilt: float = 0.03,
+    ) -> None:
+        if not (is_real(touchdown_tilt) and 0.0 <= touchdown_tilt < 0.5):
+            raise InvalidArgumentError("touchdown_tilt", "expected an angle in [0, 0.5) rad", touchdown_tilt)
+        self.robot, self.plan = robot, plan
+        self.gains = gains or TrackingGains()
+        self.touchdown_tilt = float(touchdown_tilt)
+        self.ground_law = PartitionedComputedTorque(robot.ground.model, 1)
+        self._model = robot.air.model
+        self._data = self._model.createData()
+        self._push_off = plan.sampler("push_off")
+        self._flight = plan.sampler("flight")
+        self._landing = plan.sampler("landing")
+        self._tilt = Quintic.fit(float(plan.durations[1]), (0.0, 0.0, 0.0), (-self.touchdown_tilt, 0.0, 0.0))
+        self.reset()
+
+    def reset(self, t0: float = 0.0, phase: Phase = Phase.GROUND, q0=None, v0=None) -> None:
+        """Start a new run at ``t0`` (the plan starts on the ground at its crouch)."""
+        self._flown = Phase(phase) == Phase.AIR
+        self._touchdown: float | None = None
+        self.mode = "push_off"
+
+    @property
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray]:
+        """The air-coordinate state (q (6,), v (6,)) the plan starts from."""
+        return self.plan.start
+
+    def desired(self, t: float, landed_at: float | None = None) -> np.ndarray:
+        """Desired (q, q̇, q̈) of q3..q6 stacked (12,) at time t (s); after a touchdown at ``landed_at``, the
+        landing's; in flight with the touchdown tilt."""
+        if landed_at is not None:
+            return self._landing(t - landed_at)
+        liftoff = self.plan.liftoff_time
+        if t <= liftoff:
+            return self._push_off(t)
+        d = self._flight(t - liftoff)
+        tilt = self._tilt.scalar(t - liftoff)
+        d[[0, 4, 8]] += tilt
+        return d
+
+    def __call__(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Motor torques (3,) N m for time t, the phase and the air-coordinate state (q, v) (6,), (6,)."""
+        if phase == Phase.AIR:
+            self._flown = True
+            self.mode = "flight"
+            return self._flight_torque(q, v, self.desired(t))
+        if self._flown and self._touchdown is None:
+            self._touchdown = t
+        d = self.desired(t, self._touchdown)
+        if self._touchdown is None:
+            self.mode = "push_off"
+        else:
+            self.mode = "landing" if t < self._touchdown + self.plan.durations[2] else "hold"
+        gains = self.gains
+        a2c = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
+        if phase == Phase.GROUND:
+            if self._touchdown is not None:
+                return self._roll_torque(q, v, d)
+            return self.ground_law.torque(q[2:], v[2:], a2c)
+        return self._held_foot_torque(q, v, a2c)
+
+    def _flight_torque(self, q, v, d) -> np.ndarray:
+        """Eq. 9 in the air, the knee and hip on Eq. 10, the foot's angle q3 on its own Eq. 10 value."""
+        gains = self.gains
+        ac = d[8:12] + gains.kp * (d[0:4] - q[2:]) + gains.kd * (d[4:8] - v[2:])
+        return _steer_foot(self._model, self._data, q, v, 3, ac[0], ac[2:])
+
+    def _roll_torque(self, q, v, d) -> np.ndarray:
+        """On the tip after a touchdown: the knee and hip on the landing's Eq. 10, the foot rolled onto its
+        heel at ``ROLL_RATE`` (q̈3 = kd (ROLL_RATE − q̇3)), so the heel meets the floor gently."""
+        gains = self.gains
+        ac = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
+        direction = 1.0 if self.plan.q[-1, 2] >= q[2] else -1.0
+        a3 = gains.kd * (direction * ROLL_RATE - v[2])
+        return _steer_foot(self.ground_law.model, self.ground_law.data, q[2:], v[2:], 1, a3, ac[1:])
+
+    def _held_foot_torque(self, q, v, a2c) -> np.ndarray:
+        """Eq. 9 with the foot held: τ = (H q̈ + b)[3:] at q̇_foot = q̈_foot = 0 (RNEA of the air model)."""
+        vf = np.r_[0.0, 0.0, 0.0, v[3:]]
+        af = np.r_[0.0, 0.0, 0.0, a2c]
+        return np.array(pin.rnea(self._model, self._data, q, vf, af)[3:])
+
+
+def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_rest: np.ndarray) -> np.ndarray:
+    """τ (3,) of Eq. 9 giving the foot's angle (the last passive coordinate) the acceleration ``a_foot``
+    and the knee and hip ``a_rest`` (2,): Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the actuated
+    accelerations, solved for the ankle's (the coordinate right after the passive ones)."""
+    p = n_passive
+    H = pin.crba(model, data, q)
+    b = pin.rnea(model, data, q, v, np.zeros(model.nv))
+    hpp = H[:p, :p]
+    row = np.linalg.solve(hpp, np.eye(p)[p - 1])  # e_footᵀ H11⁻¹ (H11 symmetric)
+    c = -H[:p, p:].T @ row
+    c0 = -row @ b[:p]
+    aa = np.r_[0.0, a_rest]
+    if abs(c[0]) > 1e-12:
+        aa[0] = (a_foot - c0 - c[1:] @ a_rest) / c[0]
+    ap = -np.linalg.solve(hpp, b[:p] + H[:p, p:] @ aa)
+    return np.array(H[p:, :p] @ ap + H[p:, p:] @ aa + b[p:])
