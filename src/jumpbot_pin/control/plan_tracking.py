@@ -79,8 +79,8 @@ class PlanTracker:
     def desired(self, t: float, landed_at: float | None = None) -> np.ndarray:
         """Desired (q, q̇, q̈) of q3..q6 stacked (12,) at time t (s); after a touchdown at ``landed_at``, the
         landing's; in flight with the touchdown tilt."""
-        if landed_at is not None:
-            return self._landing(t - landed_at)
+        if landed_at is not None:  # (on the plan's clock: the fall goes on as planned whenever the foot lands)
+            return self._landing(max(t - self.plan.touchdown_time, 0.0))
         liftoff = self.plan.liftoff_time
         if t <= liftoff:
             return self._push_off(t)

@@ -144,7 +144,7 @@ def _after(result: SimulationResult, kinds, time: float):
     return next((e for e in result.events if e.kind in kinds and e.time > time), None)
 
 
-def _flight(result: SimulationResult, g: float) -> dict:
+def flight_figures(result: SimulationResult, g: float) -> dict:
     """Lift-off, touchdown and apex figures of the first flight (None entries when there is none)."""
     t = result.t
     liftoff = result.first_event("liftoff")
@@ -174,7 +174,7 @@ def _flight(result: SimulationResult, g: float) -> dict:
     return out
 
 
-def _named_points(robot: Jumpbot, q: np.ndarray) -> dict[str, np.ndarray]:
+def named_points(robot: Jumpbot, q: np.ndarray) -> dict[str, np.ndarray]:
     """World (x, z) of every named point (``CONTACT_POINTS``) at every row, name → (N, 2), m."""
     rows = [robot.air.contact_points(qk) for qk in q]
     return {
@@ -238,9 +238,9 @@ def _zmp_margin(result: SimulationResult, polygons: np.ndarray) -> float | None:
     return float(np.min(margins))
 
 
-def _contact_figures(robot: Jumpbot, result: SimulationResult, liftoff_time: float | None) -> dict:
+def contact_figures(robot: Jumpbot, result: SimulationResult, liftoff_time: float | None) -> dict:
     """landed, landing_checks and the figures of the phases, the support, the heel and the final stance."""
-    points = _named_points(robot, result.q)
+    points = named_points(robot, result.q)
     tip_x, heel_x = points["foot_tip"][:, 0], points["heel"][:, 0]
     checks = _landing_checks(robot, result, points)
     final_phase = str(result.phase[-1])
@@ -286,7 +286,7 @@ def summarize(
     """The :class:`JumpMetrics` of a simulated jump (the figures of ``summary.json``)."""
     g = plan.gravity
     t = result.t
-    flight = _flight(result, g)
+    flight = flight_figures(result, g)
     load = result.grf[:, 1]
     loaded = (result.phase != Phase.AIR) & (load > FRICTION_LOAD_SHARE * robot.mass * g)
     friction_ratio = float(np.max(np.abs(result.grf[loaded, 0]) / load[loaded])) if np.any(loaded) else 0.0
@@ -313,7 +313,7 @@ def summarize(
         friction_coefficient=friction_coefficient,
         com_drift_x_m=float(np.max(np.abs(result.com[:, 0] - result.com[0, 0]))),
         fell=bool(result.events_of("fall")),
-        **_contact_figures(robot, result, flight["liftoff_time_s"]),
+        **contact_figures(robot, result, flight["liftoff_time_s"]),
         end_time_s=float(t[-1]),
         events=result.events_json(),
         wall_time_s=wall_time,

@@ -20,7 +20,7 @@ from ..optimization.plan import OptimalPlan
 from ..optimization.problem import JumpProblem
 from ..simulation.result import SimulationResult
 from ..simulation.simulator import simulate
-from .metrics import _contact_figures, _flight, _named_points
+from .metrics import contact_figures, flight_figures, named_points
 
 __all__ = ["OptimalJumpMetrics", "OptimalJumpOutcome", "run_optimal_jump", "simulate_plan", "measure_plan_run"]
 
@@ -134,9 +134,9 @@ def measure_plan_run(
     robot: Jumpbot, plan: OptimalPlan, result: SimulationResult, wall_time: float = float("nan")
 ) -> OptimalJumpMetrics:
     """The :class:`OptimalJumpMetrics` of a simulated run of ``plan``."""
-    flight = _flight(result, robot.gravity)
-    contact = _contact_figures(robot, result, flight["liftoff_time_s"])
-    points = _named_points(robot, result.q)
+    flight = flight_figures(result, robot.gravity)
+    contact = contact_figures(robot, result, flight["liftoff_time_s"])
+    points = named_points(robot, result.q)
     touchdown = flight["touchdown_time_s"]
     distance = None
     if touchdown is not None:
