@@ -30,6 +30,7 @@ LAYERS = {
     "jump": 8,
     "output": 9,
     "cli": 10,
+    "cli_optimize": 10,
     "__main__": 11,
     "compat": 11,
     "__init__": 11,

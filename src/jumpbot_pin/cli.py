@@ -1,7 +1,8 @@
 """The ``jumpbot`` command line: simulate a jump, check its feasibility, print the model.
 
 ``jumpbot jump`` simulates a vertical jump and writes its outputs; ``jumpbot model`` prints the model
-summary; ``jumpbot plan`` checks a jump's feasibility without simulating.
+summary; ``jumpbot plan`` checks a jump's feasibility without simulating; ``jumpbot optimize`` finds the
+highest vertical or a long jump and tracks it in the simulator (:mod:`jumpbot_pin.cli_optimize`).
 
 Testable in-process: ``main(["jump", "--height", "0.1", "--out", "out"])`` returns the exit code (0 ok,
 1 the request cannot be done — e.g. an infeasible jump, 2 bad arguments). Errors are one line on stderr.
@@ -186,6 +187,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
     model = sub.add_parser("model", help="print the model summary (Tab. 1 as loaded, mass, COG, motors)")
     _add_actuator_arguments(model)
+    from .cli_optimize import add_optimize_parser
+
+    add_optimize_parser(sub, _positive, _add_actuator_arguments)
     return parser
 
 
@@ -201,6 +205,10 @@ def main(argv: list[str] | None = None) -> int:
             return _model(args)
         if args.command == "plan":
             return _plan(args)
+        if args.command == "optimize":
+            from .cli_optimize import run_optimize
+
+            return run_optimize(args, _load_robot)
         return _jump(args)
     except InfeasibleJumpError as exc:
         print(f"jumpbot: infeasible jump: {exc}", file=sys.stderr)

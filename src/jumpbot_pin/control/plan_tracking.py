@@ -78,8 +78,11 @@ class PlanTracker:
 
     def desired(self, t: float, landed_at: float | None = None) -> np.ndarray:
         """Desired (q, q̇, q̈) of q3..q6 stacked (12,) at time t (s); after a touchdown at ``landed_at``, the
-        landing's; in flight with the touchdown tilt."""
-        if landed_at is not None:  # (on the plan's clock: the fall goes on as planned whenever the foot lands)
+        landing's; in flight with the touchdown tilt.
+        """
+        if (
+            landed_at is not None
+        ):  # (on the plan's clock: the fall goes on as planned whenever the foot lands)
             return self._landing(max(t - self.plan.touchdown_time, 0.0))
         liftoff = self.plan.liftoff_time
         if t <= liftoff:
@@ -118,7 +121,8 @@ class PlanTracker:
 
     def _roll_torque(self, q, v, d) -> np.ndarray:
         """On the tip after a touchdown: the knee and hip on the landing's Eq. 10, the foot rolled onto its
-        heel at ``ROLL_RATE`` (q̈3 = kd (ROLL_RATE − q̇3)), so the heel meets the floor gently."""
+        heel at ``ROLL_RATE`` (q̈3 = kd (ROLL_RATE − q̇3)), so the heel meets the floor gently.
+        """
         gains = self.gains
         ac = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
         direction = 1.0 if self.plan.q[-1, 2] >= q[2] else -1.0
@@ -135,7 +139,8 @@ class PlanTracker:
 def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_rest: np.ndarray) -> np.ndarray:
     """τ (3,) of Eq. 9 giving the foot's angle (the last passive coordinate) the acceleration ``a_foot``
     and the knee and hip ``a_rest`` (2,): Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the actuated
-    accelerations, solved for the ankle's (the coordinate right after the passive ones)."""
+    accelerations, solved for the ankle's (the coordinate right after the passive ones).
+    """
     p = n_passive
     H = pin.crba(model, data, q)
     b = pin.rnea(model, data, q, v, np.zeros(model.nv))

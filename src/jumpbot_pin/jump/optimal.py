@@ -22,7 +22,13 @@ from ..simulation.result import SimulationResult
 from ..simulation.simulator import simulate
 from .metrics import contact_figures, flight_figures, named_points
 
-__all__ = ["OptimalJumpMetrics", "OptimalJumpOutcome", "run_optimal_jump", "simulate_plan", "measure_plan_run"]
+__all__ = [
+    "OptimalJumpMetrics",
+    "OptimalJumpOutcome",
+    "run_optimal_jump",
+    "simulate_plan",
+    "measure_plan_run",
+]
 
 #: s simulated after the plan's end (the robot must then be standing at rest)
 SETTLE_TIME = 0.8
@@ -157,7 +163,9 @@ def measure_plan_run(
         "landing_checks": contact["landing_checks"],
         "final_phase": contact["final_phase"],
         "events": [{"kind": str(e.kind), "time_s": float(e.time)} for e in result.events][:200],
-        "peak_torque_Nm": dict(zip(ACTUATED_JOINTS, map(float, np.max(np.abs(result.tau), axis=0)), strict=True)),
+        "peak_torque_Nm": dict(
+            zip(ACTUATED_JOINTS, map(float, np.max(np.abs(result.tau), axis=0)), strict=True)
+        ),
         "envelope_excess_Nm": float(np.max(excess)),
         "min_normal_force_N": float(np.min(normal, initial=0.0)),
         "max_friction_ratio": float(np.max(ratio)),
@@ -174,7 +182,9 @@ def measure_plan_run(
     gap = {
         "apex_m": None if flight["jump_height_m"] is None else flight["jump_height_m"] - plan.apex,
         "distance_m": None if distance is None else distance - plan.distance,
-        "liftoff_time_s": None if flight["liftoff_time_s"] is None else flight["liftoff_time_s"] - plan.liftoff_time,
+        "liftoff_time_s": None
+        if flight["liftoff_time_s"] is None
+        else flight["liftoff_time_s"] - plan.liftoff_time,
         "touchdown_time_s": None if touchdown is None else touchdown - plan.touchdown_time,
         **_joint_error(plan, result, touchdown),
     }
@@ -189,7 +199,7 @@ def measure_plan_run(
 
 
 def _joint_error(plan: OptimalPlan, result: SimulationResult, touchdown: float | None) -> dict:
-    """rms and largest joint error (rad) against the plan's reference from the start to the touchdown."""
+    """Rms and largest joint error (rad) against the plan's reference from the start to the touchdown."""
     end = plan.touchdown_time if touchdown is None else min(touchdown, plan.touchdown_time)
     rows = result.t < end
     if not np.any(rows):
@@ -199,4 +209,7 @@ def _joint_error(plan: OptimalPlan, result: SimulationResult, touchdown: float |
         [(push(t) if t <= plan.liftoff_time else flight(t - plan.liftoff_time))[1:4] for t in result.t[rows]]
     )
     error = desired - result.q[rows, 3:]
-    return {"joint_error_rms_rad": float(np.sqrt(np.mean(error**2))), "joint_error_max_rad": float(np.max(np.abs(error)))}
+    return {
+        "joint_error_rms_rad": float(np.sqrt(np.mean(error**2))),
+        "joint_error_max_rad": float(np.max(np.abs(error))),
+    }

@@ -51,6 +51,7 @@ def optimize_jump(
     }
     opti.solver("ipopt", {"print_time": False}, options)
     if progress is not None:
+
         def report(i):
             progress(int(i), float(opti.debug.value(opti.f)), _violation(opti, opti.debug))
 
@@ -67,7 +68,9 @@ def optimize_jump(
     success = bool(stats.get("success", False))
     iterations = int(stats.get("iter_count", 0))
     if not success or violation > 1e-6:
-        raise OptimizationError(f"no {problem.objective} jump meets the constraints", status, iterations, violation)
+        raise OptimizationError(
+            f"no {problem.objective} jump meets the constraints", status, iterations, violation
+        )
     report = SolveReport(
         status=status,
         success=success,
@@ -118,7 +121,12 @@ def _plan(nlp: JumpTranscription, x: dict, report: SolveReport) -> OptimalPlan:
     }
     t, q, v, a = reference["landing"]  # (the foot angle, held flat)
     zero = np.zeros((len(t), 1))
-    reference["landing"] = (t, np.hstack([zero + nlp.flat_angle, q]), np.hstack([zero, v]), np.hstack([zero, a]))
+    reference["landing"] = (
+        t,
+        np.hstack([zero + nlp.flat_angle, q]),
+        np.hstack([zero, v]),
+        np.hstack([zero, a]),
+    )
     for k, name in enumerate(("flight", "landing")):
         t, q, v, a = reference[name]
         reference[name] = (t + sum(T[: k + 1]), q, v, a)

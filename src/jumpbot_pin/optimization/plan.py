@@ -102,7 +102,8 @@ class OptimalPlan:
 
     def sampler(self, phase: str) -> HermiteTable:
         """The reference of ``phase`` as a table: call it with the time since the phase began → (q, q̇, q̈) of
-        q3..q6 stacked, (12,)."""
+        q3..q6 stacked, (12,).
+        """
         if phase not in PHASES:
             raise InvalidArgumentError("phase", f"expected one of {PHASES}", phase)
         t, q, v, a = self.reference[phase]

@@ -88,13 +88,19 @@ class JumpProblem:
             _positive("height", self.height)
         if self.distance is not None:
             if self.objective != "distance":
-                raise InvalidArgumentError("distance", "a distance is for the 'distance' objective", self.distance)
+                raise InvalidArgumentError(
+                    "distance", "a distance is for the 'distance' objective", self.distance
+                )
             _positive("distance", self.distance)
         nodes = self.nodes
-        if len(nodes) != 3 or not all(isinstance(n, int) and not isinstance(n, bool) and 4 <= n <= 400 for n in nodes):
+        if len(nodes) != 3 or not all(
+            isinstance(n, int) and not isinstance(n, bool) and 4 <= n <= 400 for n in nodes
+        ):
             raise InvalidArgumentError("nodes", "expected three integers in [4, 400]", nodes)
         steps = self.substeps
-        if len(steps) != 3 or not all(isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 20 for n in steps):
+        if len(steps) != 3 or not all(
+            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 20 for n in steps
+        ):
             raise InvalidArgumentError("substeps", "expected three integers in [1, 20]", steps)
         for name in ("push_off_time", "flight_time", "landing_time"):
             lo, hi = getattr(self, name)
@@ -102,14 +108,32 @@ class JumpProblem:
             _positive(name, hi)
             if lo > hi:
                 raise InvalidArgumentError(name, "expected (lower, upper) with lower ≤ upper", (lo, hi))
-        for name in ("friction", "speed_limit", "tolerance", "max_wall_time", "touchdown_speed", "stand_height", "approach_foot_rate"):
+        for name in (
+            "friction",
+            "speed_limit",
+            "tolerance",
+            "max_wall_time",
+            "touchdown_speed",
+            "stand_height",
+            "approach_foot_rate",
+        ):
             _positive(name, getattr(self, name))
-        for name in ("torque_margin", "landing_torque_margin", "clearance", "stand_lean", "limit_margin", "effort_weight", "smoothness_weight"):
+        for name in (
+            "torque_margin",
+            "landing_torque_margin",
+            "clearance",
+            "stand_lean",
+            "limit_margin",
+            "effort_weight",
+            "smoothness_weight",
+        ):
             _positive(name, getattr(self, name), allow_zero=True)
         if not (is_real(self.zmp_margin) and 0 <= self.zmp_margin < 0.5):
             raise InvalidArgumentError("zmp_margin", "expected a share in [0, 0.5)", self.zmp_margin)
         if not (isinstance(self.approach_nodes, int) and 0 <= self.approach_nodes < self.nodes[1]):
-            raise InvalidArgumentError("approach_nodes", "expected an integer in [0, flight nodes)", self.approach_nodes)
+            raise InvalidArgumentError(
+                "approach_nodes", "expected an integer in [0, flight nodes)", self.approach_nodes
+            )
         if not (isinstance(self.max_iterations, int) and self.max_iterations > 0):
             raise InvalidArgumentError("max_iterations", "expected a positive integer", self.max_iterations)
 
@@ -117,4 +141,6 @@ class JumpProblem:
 def _positive(name: str, value, allow_zero: bool = False) -> None:
     ok = is_real(value) and math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
-        raise InvalidArgumentError(name, "expected a finite " + ("number ≥ 0" if allow_zero else "positive number"), value)
+        raise InvalidArgumentError(
+            name, "expected a finite " + ("number ≥ 0" if allow_zero else "positive number"), value
+        )

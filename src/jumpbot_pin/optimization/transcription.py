@@ -150,10 +150,13 @@ class JumpTranscription:
 
     def _joints(self, q, w, U, margin: float | None = None) -> None:
         """Joint angle, speed and torque constraints of a phase (q, w: (3, N+1) joints; U: (3, N)); the
-        torque kept ``margin`` (default: the problem's ``torque_margin``) inside the envelope."""
+        torque kept ``margin`` (default: the problem's ``torque_margin``) inside the envelope.
+        """
         opti, p = self.opti, self.problem
         columns = q.shape[1]
-        opti.subject_to(opti.bounded(np.repeat(self._lower, columns), ca.vec(q.T), np.repeat(self._upper, columns)))
+        opti.subject_to(
+            opti.bounded(np.repeat(self._lower, columns), ca.vec(q.T), np.repeat(self._upper, columns))
+        )
         opti.subject_to(opti.bounded(-p.speed_limit, ca.vec(w), p.speed_limit))
         cap, stall, slope = self.robot.actuators.linear_envelope()
         m, n = (p.torque_margin if margin is None else margin), U.shape[1]
