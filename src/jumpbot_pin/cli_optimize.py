@@ -187,7 +187,8 @@ def _report(outcome, out: Path, written: list[str]) -> str:
     solve = plan["solve"]
     height = sim["jump_height_m"]
     lines = [
-        f"optimal {m.objective} jump ({m.actuators}): simulated jump {height:.3f} m (plan {plan['apex_m']:.3f} m)"
+        f"optimal {m.objective} jump ({m.actuators}): simulated jump {height:.3f} m "
+        f"(plan {plan['apex_m']:.3f} m)"
         if height is not None
         else f"optimal {m.objective} jump ({m.actuators}): no lift-off in the simulation",
         f"  tip displacement at touchdown {sim['distance_m'] or 0.0:.3f} m (plan {plan['distance_m']:.3f} m)",

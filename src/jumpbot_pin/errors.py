@@ -159,7 +159,7 @@ class ResultFileError(InvalidArgumentError):
 
 
 class OptimizerUnavailableError(JumpbotError):
-    """The jump optimiser cannot run here: its optional dependency (CasADi, pinned) is missing or another version.
+    """The jump optimiser cannot run: its optional dependency (CasADi, pinned) is missing or another version.
 
     Attributes:
         problem: what is missing and how to install it.

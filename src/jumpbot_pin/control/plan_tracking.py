@@ -4,11 +4,14 @@ The plan's joint motion (q4..q6, with q̇ and q̈ of its dense reference) is the
 
     q̈2c = q̈2d + kp (q2d − q2) + kd (q̇2d − q̇2),   τ = Eq. 9 of the phase's model,
 
-with the passive coordinates handled by Eq. 6 — q3 on the tip hinge (push-off, and a tip-only touchdown);
-in the air q1..q3, the foot's angle q3 steered indirectly, through Eq. 6, by the ankle —, and on the flat foot (no passive coordinate) τ = H₃₃ q̈2c + b₃ of the air model with
-the foot held (q̇1..3 = q̈1..3 = 0). The push-off and the flight follow the plan's clock (the reference is
-continuous at the planned lift-off whenever the simulated one happens); the landing's reference starts at
-the simulated touchdown. After the plan's end the final pose is held.
+with the passive coordinates handled by Eq. 6: q3 on the tip hinge during the push-off; in the air q1..q3,
+the foot's angle q3 steered indirectly, through Eq. 6, by the ankle (to ``touchdown_tilt`` short of flat:
+the tip lands first); on the tip after the touchdown the foot rolled gently onto its heel the same way; on
+the flat foot (no passive coordinate) τ = H₃₃ q̈2c + b₃ of the air model with the foot held
+(q̇1..3 = q̈1..3 = 0). Every phase follows the plan's clock: the reference is continuous at the planned
+lift-off whenever the simulated one happens, and the landing's braking starts when the plan's does, as the
+fall goes on as planned whether the foot lands a little early or late. After the plan's end the final pose
+is held.
 """
 
 from __future__ import annotations
@@ -77,8 +80,9 @@ class PlanTracker:
         return self.plan.start
 
     def desired(self, t: float, landed_at: float | None = None) -> np.ndarray:
-        """Desired (q, q̇, q̈) of q3..q6 stacked (12,) at time t (s); after a touchdown at ``landed_at``, the
-        landing's; in flight with the touchdown tilt.
+        """Desired (q, q̇, q̈) of q3..q6 stacked (12,) at time t (s).
+
+        After a touchdown at ``landed_at`` the landing's; in flight with the touchdown tilt.
         """
         if (
             landed_at is not None
@@ -120,8 +124,9 @@ class PlanTracker:
         return _steer_foot(self._model, self._data, q, v, 3, ac[0], ac[2:])
 
     def _roll_torque(self, q, v, d) -> np.ndarray:
-        """On the tip after a touchdown: the knee and hip on the landing's Eq. 10, the foot rolled onto its
-        heel at ``ROLL_RATE`` (q̈3 = kd (ROLL_RATE − q̇3)), so the heel meets the floor gently.
+        """On the tip after a touchdown: the foot rolled onto its heel, the knee and hip on Eq. 10.
+
+        The foot turns at ``ROLL_RATE`` (q̈3 = kd (ROLL_RATE − q̇3)), so the heel meets the floor gently.
         """
         gains = self.gains
         ac = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
@@ -137,9 +142,10 @@ class PlanTracker:
 
 
 def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_rest: np.ndarray) -> np.ndarray:
-    """τ (3,) of Eq. 9 giving the foot's angle (the last passive coordinate) the acceleration ``a_foot``
-    and the knee and hip ``a_rest`` (2,): Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the actuated
-    accelerations, solved for the ankle's (the coordinate right after the passive ones).
+    """τ (3,) of Eq. 9 giving the foot's angle q̈_foot = ``a_foot`` and the knee and hip ``a_rest`` (2,).
+
+    The foot's angle is the last passive coordinate; Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the
+    actuated accelerations, solved for the ankle's (the coordinate right after the passive ones).
     """
     p = n_passive
     H = pin.crba(model, data, q)

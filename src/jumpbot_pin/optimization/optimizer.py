@@ -1,4 +1,4 @@
-"""Solve a :class:`~jumpbot_pin.optimization.problem.JumpProblem`: IPOPT (MUMPS, exact Hessian) → OptimalPlan."""
+"""Solve a :class:`~jumpbot_pin.optimization.problem.JumpProblem` by IPOPT (MUMPS, exact Hessian)."""
 
 from __future__ import annotations
 

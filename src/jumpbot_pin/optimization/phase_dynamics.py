@@ -24,9 +24,10 @@ __all__ = ["PhaseDynamics", "rk4_step", "spd_solve"]
 
 
 def spd_solve(A, b):
-    """A⁻¹ b for a symmetric positive definite A (a mass matrix) by Cholesky, A = Rᵀ R, and two triangular
-    solves: two digits more accurate than ``ca.solve`` on SX (LU) at the mass matrix's condition (~1e4), and
-    a smaller expression.
+    """A⁻¹ b for a symmetric positive definite A (a mass matrix): Cholesky A = Rᵀ R, two triangular solves.
+
+    Two digits more accurate than ``ca.solve`` on SX (LU) at the mass matrix's condition (~1e4), and a
+    smaller expression.
     """
     R = ca.chol(A)
     return ca.solve(R, ca.solve(R.T, b))

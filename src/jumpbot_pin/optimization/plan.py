@@ -60,7 +60,8 @@ class OptimalPlan:
         q, v: (N, 6). tau: (N, 3) motor torques, N m. tip_force: (N, 2) floor on the tip (Fx, Fz), N.
         heel_force: (N,) floor on the heel (Fz), N. durations: (3,) push-off, flight, landing, s.
         apex: COG apex above its lift-off height, m. distance: tip displacement at touchdown, m.
-        report: the :class:`SolveReport`. reference: {phase: (t, q, v, a)} dense motion of q3..q6, (M,) and each (M, 4).
+        report: the :class:`SolveReport`.
+        reference: {phase: (t, q, v, a)} dense motion of q3..q6, (M,) and each (M, 4).
         settings: the problem's settings (JSON-ready).
     """
 
@@ -101,8 +102,9 @@ class OptimalPlan:
         return self.q[0].copy(), self.v[0].copy()
 
     def sampler(self, phase: str) -> HermiteTable:
-        """The reference of ``phase`` as a table: call it with the time since the phase began → (q, q̇, q̈) of
-        q3..q6 stacked, (12,).
+        """The reference of ``phase`` as a table.
+
+        Call it with the time since the phase began → (q, q̇, q̈) of q3..q6 stacked, (12,).
         """
         if phase not in PHASES:
             raise InvalidArgumentError("phase", f"expected one of {PHASES}", phase)

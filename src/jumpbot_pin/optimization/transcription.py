@@ -1,4 +1,4 @@
-"""The jump as a nonlinear program: direct multiple shooting over three phases, RK4 (``substeps`` steps per interval), IPOPT.
+"""The jump as a nonlinear program: direct multiple shooting over three phases, RK4, IPOPT.
 
 Decision variables: each phase's node states X (one column per node), torques U (held over an interval, one
 RK4 step of h = T / N), and its duration T. Constraints (all hard):
@@ -12,7 +12,8 @@ RK4 step of h = T / N), and its duration T. Constraints (all hard):
   at the end, in static balance, the COG over the middle of the foot;
 - in every phase: joint angles inside the limits less a margin, joint speeds below ``speed_limit``, the
   torque inside the actuators' envelope less ``torque_margin`` at the speeds of both ends of each interval
-  (the RE 40: the current cap and the supply's line, :meth:`~jumpbot_pin.motors.GearedMotors.linear_envelope`).
+  (the RE 40: the current cap and the supply's line, ``GearedMotors.linear_envelope``).
+The RK4 takes ``substeps`` steps per interval.
 Objective: −apex (vz² / 2g at lift-off) or −distance (or, for a set distance, the effort), plus small
 ∫|τ|² dt and Σ|Δτ|² terms.
 """
@@ -149,8 +150,9 @@ class JumpTranscription:
         opti.subject_to(opti.bounded(-p.stand_lean, trunk, p.stand_lean))
 
     def _joints(self, q, w, U, margin: float | None = None) -> None:
-        """Joint angle, speed and torque constraints of a phase (q, w: (3, N+1) joints; U: (3, N)); the
-        torque kept ``margin`` (default: the problem's ``torque_margin``) inside the envelope.
+        """Joint angle, speed and torque constraints of a phase (q, w: (3, N+1) joints; U: (3, N)).
+
+        The torque is kept ``margin`` (default: the problem's ``torque_margin``) inside the envelope.
         """
         opti, p = self.opti, self.problem
         columns = q.shape[1]

@@ -12,8 +12,9 @@ __all__ = ["comparison_figure", "save_comparison"]
 
 
 def comparison_figure(robot, plan, result, hand=None):
-    """COG height and torques over time: the optimal plan, its simulated run and (``hand``, a simulation
-    result of the hand-planned quintic jump) the hand-planned one. Returns the matplotlib figure.
+    """COG height and torques over time: the optimal plan, its simulated run, the hand-planned jump.
+
+    ``hand``: a simulation result of the hand-planned quintic jump, or None. Returns the figure.
     """
     import matplotlib
 
