@@ -26,10 +26,15 @@ from ..optimization.plan import OptimalPlan
 from ..planning.polynomials import Quintic
 from .computed_torque import PartitionedComputedTorque, TrackingGains
 
-__all__ = ["PlanTracker", "ROLL_RATE"]
+__all__ = ["BLEND_TIME", "PlanTracker", "ROLL_RATE", "STEER_TIME"]
 
 #: rad/s: on the tip after a touchdown the foot rolls onto its heel at this rate
 ROLL_RATE = 2.0
+#: phases in which only the tip touches the floor (held or sliding)
+TIP_PHASES = (Phase.GROUND, Phase.TIP_SLIDE)
+#: s: over the planned flight's last STEER_TIME the ankle steers the foot's angle (changing over in BLEND_TIME)
+STEER_TIME = 0.15
+BLEND_TIME = 0.05
 
 
 class PlanTracker:
@@ -101,7 +106,7 @@ class PlanTracker:
         if phase == Phase.AIR:
             self._flown = True
             self.mode = "flight"
-            return self._flight_torque(q, v, self.desired(t))
+            return self._flight_torque(t, q, v, self.desired(t))
         if self._flown and self._touchdown is None:
             self._touchdown = t
         d = self.desired(t, self._touchdown)
@@ -111,17 +116,23 @@ class PlanTracker:
             self.mode = "landing" if t < self._touchdown + self.plan.durations[2] else "hold"
         gains = self.gains
         a2c = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
-        if phase == Phase.GROUND:
-            if self._touchdown is not None:
-                return self._roll_torque(q, v, d)
+        if self._touchdown is None:  # the push-off (on the tip, or sliding on it before it leaves)
             return self.ground_law.torque(q[2:], v[2:], a2c)
+        if phase in TIP_PHASES:
+            return self._roll_torque(q, v, d)
         return self._held_foot_torque(q, v, a2c)
 
-    def _flight_torque(self, q, v, d) -> np.ndarray:
-        """Eq. 9 in the air, the knee and hip on Eq. 10, the foot's angle q3 on its own Eq. 10 value."""
+    def _flight_torque(self, t, q, v, d) -> np.ndarray:
+        """Eq. 9 in the air: the joints on Eq. 10; before the touchdown the foot's angle q3 instead of the ankle.
+
+        Over the last ``STEER_TIME`` of the planned flight the ankle's acceleration changes over (linearly, in
+        ``BLEND_TIME``) from its own Eq. 10 value to the one that gives q3 its Eq. 10 value (Eq. 6).
+        """
         gains = self.gains
         ac = d[8:12] + gains.kp * (d[0:4] - q[2:]) + gains.kd * (d[4:8] - v[2:])
-        return _steer_foot(self._model, self._data, q, v, 3, ac[0], ac[2:])
+        remaining = self.plan.touchdown_time - t
+        weight = min(max((STEER_TIME - remaining) / BLEND_TIME, 0.0), 1.0)
+        return _steer_foot(self._model, self._data, q, v, 3, ac[0], ac[1:], weight)
 
     def _roll_torque(self, q, v, d) -> np.ndarray:
         """On the tip after a touchdown: the foot rolled onto its heel, the knee and hip on Eq. 10.
@@ -132,7 +143,7 @@ class PlanTracker:
         ac = d[9:12] + gains.kp * (d[1:4] - q[3:]) + gains.kd * (d[5:8] - v[3:])
         direction = 1.0 if self.plan.q[-1, 2] >= q[2] else -1.0
         a3 = gains.kd * (direction * ROLL_RATE - v[2])
-        return _steer_foot(self.ground_law.model, self.ground_law.data, q[2:], v[2:], 1, a3, ac[1:])
+        return _steer_foot(self.ground_law.model, self.ground_law.data, q[2:], v[2:], 1, a3, ac)
 
     def _held_foot_torque(self, q, v, a2c) -> np.ndarray:
         """Eq. 9 with the foot held: τ = (H q̈ + b)[3:] at q̇_foot = q̈_foot = 0 (RNEA of the air model)."""
@@ -141,11 +152,12 @@ class PlanTracker:
         return np.array(pin.rnea(self._model, self._data, q, vf, af)[3:])
 
 
-def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_rest: np.ndarray) -> np.ndarray:
-    """τ (3,) of Eq. 9 giving the foot's angle q̈_foot = ``a_foot`` and the knee and hip ``a_rest`` (2,).
+def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weight: float = 1.0) -> np.ndarray:
+    """τ (3,) of Eq. 9 for the joint accelerations ``a_joints`` (3,), the ankle's steering the foot.
 
     The foot's angle is the last passive coordinate; Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the
-    actuated accelerations, solved for the ankle's (the coordinate right after the passive ones).
+    actuated accelerations: the ankle's acceleration (the coordinate right after the passive ones) that
+    gives q̈_foot = ``a_foot`` is blended with its own in ``a_joints`` by ``weight`` (1: steer the foot).
     """
     p = n_passive
     H = pin.crba(model, data, q)
@@ -154,8 +166,9 @@ def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_rest: np.nda
     row = np.linalg.solve(hpp, np.eye(p)[p - 1])  # e_footᵀ H11⁻¹ (H11 symmetric)
     c = -H[:p, p:].T @ row
     c0 = -row @ b[:p]
-    aa = np.r_[0.0, a_rest]
-    if abs(c[0]) > 1e-12:
-        aa[0] = (a_foot - c0 - c[1:] @ a_rest) / c[0]
+    aa = np.array(a_joints, dtype=float)
+    if weight > 0.0 and abs(c[0]) > 1e-12:
+        steer = (a_foot - c0 - c[1:] @ aa[1:]) / c[0]
+        aa[0] += weight * (steer - aa[0])
     ap = -np.linalg.solve(hpp, b[:p] + H[:p, p:] @ aa)
     return np.array(H[p:, :p] @ ap + H[p:, p:] @ aa + b[p:])
