@@ -102,8 +102,6 @@ def run_optimize(args, load_robot) -> int:
                 height=args.height,
                 distance=args.distance,
                 nodes=tuple(args.nodes),
-                substeps=(2, 2, 2),
-                limit_margin=0.1,
                 max_wall_time=args.max_wall_time,
             )
         start = time.perf_counter()

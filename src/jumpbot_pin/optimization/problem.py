@@ -26,8 +26,9 @@ class JumpProblem:
         distance: with "distance", the displacement to reach, m (the effort is then minimised); None: the
             longest jump.
         nodes: shooting intervals of the push-off, flight and landing (the torque held over each).
-        substeps: RK4 steps per interval in each phase (keep steps ≲ 5 ms: the plan is then exact to
-            ~1e-3 against a fine integration of the same torques).
+        substeps: RK4 steps per interval in each phase. The default (2, 2, 2) takes steps of about 3.5 ms in
+            the push-off (the apex then agrees with a fine integration of the same torques to ~0.1 %), 6 ms
+            in flight and 14 ms on the flat foot, where the closed loop absorbs the plan's error.
         push_off_time, flight_time, landing_time: (lower, upper) bounds of each phase's duration, s.
         friction: μ of the friction cone the plan keeps (below the floor's, for the feedback's sake).
         torque_margin: torque each motor keeps free for feedback, N m (push-off and flight).
@@ -56,7 +57,7 @@ class JumpProblem:
     height: float | None = None
     distance: float | None = None
     nodes: tuple[int, int, int] = (50, 50, 40)
-    substeps: tuple[int, int, int] = (2, 4, 5)
+    substeps: tuple[int, int, int] = (2, 2, 2)
     push_off_time: tuple[float, float] = (0.15, 0.6)
     flight_time: tuple[float, float] = (0.08, 1.2)
     landing_time: tuple[float, float] = (0.3, 1.2)
@@ -70,7 +71,7 @@ class JumpProblem:
     approach_foot_rate: float = 1.0
     stand_height: float = 0.35
     stand_lean: float = 0.2
-    limit_margin: float = 0.02
+    limit_margin: float = 0.1
     speed_limit: float = 60.0
     crouch: JumpTarget = field(default_factory=JumpTarget)
     effort_weight: float = 1e-4
