@@ -1,4 +1,4 @@
-"""The jump optimiser: its symbolic model against Pinocchio per call, and whole solves with their tracked runs.
+"""The jump optimiser: its symbolic model against Pinocchio per call; whole solves and their tracked runs.
 
 1. Per call from Python, at one state: the CasADi flight dynamics (one call, and mapped over 1000 states)
    against ``pin.aba``; its Jacobian against ``pin.computeABADerivatives`` (agreement checked first).
@@ -68,7 +68,7 @@ def model_calls(repeats: int) -> None:
         ),
     ]
     print("\nsymbolic model per evaluation, µs (median of interleaved repeats), RE 40 air model")
-    print(f"| call | CasADi | Pinocchio | ratio |\n|---|---:|---:|---:|")
+    print("| call | CasADi | Pinocchio | ratio |\n|---|---:|---:|---:|")
     for label, sym, bare, per in rows:
         s, b = [], []
         for _ in range(repeats):
@@ -97,7 +97,8 @@ def solves(quick: bool) -> None:
         ]
     print("\nwhole solves and their tracked runs (IPOPT 3.14.19, MUMPS, exact Hessian)")
     print(
-        "| actuators | problem | status | iterations | solve s | plan: apex / distance m | simulated | landed |"
+        "| actuators | problem | status | iterations | solve s | plan: apex / distance m | simulated "
+        "| landed |"
     )
     print("|---|---|---|---:|---:|---:|---:|:---:|")
     for actuators, label, problem in cases:
@@ -108,7 +109,8 @@ def solves(quick: bool) -> None:
         planned = plan.distance if problem.objective == "distance" else plan.apex
         print(
             f"| {actuators} | {label} | {plan.report.status} | {plan.report.iterations} | "
-            f"{plan.report.solve_time:.1f} | {planned:.3f} | {s[figure]:.3f} | {'yes' if out.metrics.landed else 'no'} |"
+            f"{plan.report.solve_time:.1f} | {planned:.3f} | {s[figure]:.3f} | "
+            f"{'yes' if out.metrics.landed else 'no'} |"
         )
 
 

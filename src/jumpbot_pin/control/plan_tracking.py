@@ -32,7 +32,7 @@ __all__ = ["BLEND_TIME", "PlanTracker", "ROLL_RATE", "STEER_TIME"]
 ROLL_RATE = 2.0
 #: phases in which only the tip touches the floor (held or sliding)
 TIP_PHASES = (Phase.GROUND, Phase.TIP_SLIDE)
-#: s: over the planned flight's last STEER_TIME the ankle steers the foot's angle (changing over in BLEND_TIME)
+#: s: over the planned flight's last STEER_TIME the ankle steers the foot's angle (over BLEND_TIME)
 STEER_TIME = 0.15
 BLEND_TIME = 0.05
 
@@ -123,7 +123,7 @@ class PlanTracker:
         return self._held_foot_torque(q, v, a2c)
 
     def _flight_torque(self, t, q, v, d) -> np.ndarray:
-        """Eq. 9 in the air: the joints on Eq. 10; before the touchdown the foot's angle q3 instead of the ankle.
+        """Eq. 9 in the air: the joints on Eq. 10; before the touchdown the foot's angle instead of the ankle.
 
         Over the last ``STEER_TIME`` of the planned flight the ankle's acceleration changes over (linearly, in
         ``BLEND_TIME``) from its own Eq. 10 value to the one that gives q3 its Eq. 10 value (Eq. 6).
@@ -152,7 +152,7 @@ class PlanTracker:
         return np.array(pin.rnea(self._model, self._data, q, vf, af)[3:])
 
 
-def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weight: float = 1.0) -> np.ndarray:
+def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weight=1.0) -> np.ndarray:
     """τ (3,) of Eq. 9 for the joint accelerations ``a_joints`` (3,), the ankle's steering the foot.
 
     The foot's angle is the last passive coordinate; Eq. 6 makes q̈_foot = c0 + c · q̈a affine in the

@@ -43,8 +43,9 @@ class OptimalJumpMetrics:
             the solve's report). simulated: the run's (jump height = COG apex above its lift-off height,
             tip displacement at touchdown, lift-off/touchdown times, landed and its checks, final phase, peak
             torque, envelope excess, smallest normal force and largest |Fx|/Fz while loaded, lowest point).
-        gap: simulated − planned of the apex, the distance, the lift-off and touchdown times; the joints'
-            rms and largest error against the plan before touchdown.
+        gap: simulated − planned of the apex above lift-off (``apex_m``; each above its own lift-off COG
+            height), of the COG's highest point (``apex_com_height_m``), the distance, the lift-off and
+            touchdown times; the joints' rms and largest error against the plan before touchdown.
         landed: the run landed (touched down on the foot, no fall, above the floor, in range, standing).
     """
 
@@ -156,6 +157,7 @@ def measure_plan_run(
     lowest = min(float(np.min(p[:, 1])) for p in points.values())
     simulated = {
         "jump_height_m": flight["jump_height_m"],
+        "apex_com_height_m": flight["apex_com_height_m"],
         "distance_m": distance,
         "liftoff_time_s": flight["liftoff_time_s"],
         "touchdown_time_s": touchdown,
@@ -172,8 +174,11 @@ def measure_plan_run(
         "lowest_point_m": lowest,
         "wall_time_s": wall_time,
     }
+    k = int(np.flatnonzero(plan.phase == "flight")[0])
+    planned_apex = float(robot.air.com(plan.q[k])[1]) + plan.apex
     planned = {
         "apex_m": plan.apex,
+        "apex_com_height_m": planned_apex,
         "distance_m": plan.distance,
         "durations_s": dict(zip(("push_off", "flight", "landing"), map(float, plan.durations), strict=True)),
         "peak_torque_Nm": dict(zip(ACTUATED_JOINTS, map(float, plan.peak_torque()), strict=True)),
@@ -181,6 +186,9 @@ def measure_plan_run(
     }
     gap = {
         "apex_m": None if flight["jump_height_m"] is None else flight["jump_height_m"] - plan.apex,
+        "apex_com_height_m": (
+            None if flight["apex_com_height_m"] is None else flight["apex_com_height_m"] - planned_apex
+        ),
         "distance_m": None if distance is None else distance - plan.distance,
         "liftoff_time_s": None
         if flight["liftoff_time_s"] is None

@@ -16,9 +16,6 @@ def comparison_figure(robot, plan, result, hand=None):
 
     ``hand``: a simulation result of the hand-planned quintic jump, or None. Returns the figure.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
