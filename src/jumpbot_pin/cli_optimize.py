@@ -89,10 +89,16 @@ def run_optimize(args, load_robot) -> int:
         if args.plan is not None:
             from .optimization.plan import OptimalPlan
 
-            plan = OptimalPlan.load(args.plan)
+            try:
+                plan = OptimalPlan.load(args.plan)
+            except InvalidArgumentError as exc:
+                raise InvalidArgumentError("plan", exc.problem, str(args.plan)) from exc
             if plan.actuators != robot.actuators.kind:
                 raise InvalidArgumentError(
-                    "plan", f"the plan is for {plan.actuators} actuators", str(args.plan)
+                    "plan",
+                    f"the plan is for {plan.actuators} actuators, not {robot.actuators.kind} "
+                    f"(use --actuator {plan.actuators})",
+                    str(args.plan),
                 )
         else:
             from .optimization.problem import JumpProblem

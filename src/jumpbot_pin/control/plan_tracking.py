@@ -20,6 +20,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..checks import is_real
+from ..dynamics.foot_contact import FloorContacts
 from ..dynamics.jumpbot import Jumpbot, Phase
 from ..errors import InvalidArgumentError
 from ..optimization.plan import OptimalPlan
@@ -30,6 +31,8 @@ __all__ = ["BLEND_TIME", "PlanTracker", "ROLL_RATE", "STEER_TIME"]
 
 #: rad/s: on the tip after a touchdown the foot rolls onto its heel at this rate
 ROLL_RATE = 2.0
+#: on the flat foot the tip and the heel each carry at least this share of the normal force
+FOOT_SHARE = 0.05
 #: phases in which only the tip touches the floor (held or sliding)
 TIP_PHASES = (Phase.GROUND, Phase.TIP_SLIDE)
 #: s: over the planned flight's last STEER_TIME the ankle steers the foot's angle (over BLEND_TIME)
@@ -66,6 +69,7 @@ class PlanTracker:
         self.touchdown_tilt = float(touchdown_tilt)
         self.ground_law = PartitionedComputedTorque(robot.ground.model, 1)
         self._model = robot.air.model
+        self.foot = FloorContacts(robot.air.model, 0.0)
         self._data = self._model.createData()
         self._push_off = plan.sampler("push_off")
         self._flight = plan.sampler("flight")
@@ -146,11 +150,30 @@ class PlanTracker:
         return _steer_foot(self.ground_law.model, self.ground_law.data, q[2:], v[2:], 1, a3, ac)
 
     def _held_foot_torque(self, q, v, a2c) -> np.ndarray:
-        """Eq. 9 with the foot held: τ = (H q̈ + b)[3:] at q̇_foot = q̈_foot = 0 (RNEA of the air model)."""
-        vf = np.r_[0.0, 0.0, 0.0, v[3:]]
-        af = np.r_[0.0, 0.0, 0.0, a2c]
-        return np.array(pin.rnea(self._model, self._data, q, vf, af)[3:])
+        """Eq. 9 with the foot held, its tip and heel kept loaded.
 
+        τ = (H q̈ + b)[3:] at q̇_foot = q̈_foot = 0 (RNEA of the air model). The floor's generalized forces on
+        the foot, Q = Q0 + H[0:3, 3:] q̈2c, give the tip's and the heel's normal forces (affine in q̈2c); when
+        one would carry less than ``FOOT_SHARE`` of the total, q̈2c is changed by the least amount that
+        restores it (the ZMP kept inside the foot). With the tip or the heel off the floor the same law
+        turns the foot back flat.
+        """
+        model, data = self._model, self._data
+        vf = np.r_[0.0, 0.0, 0.0, v[3:]]
+        H = pin.crba(model, data, q)
+        base = np.array(pin.rnea(model, data, q, vf, np.zeros(6)))
+        lever = float(self.foot.heel_offset(q[2])[0])  # ∂z_heel/∂q3
+        if abs(lever) > 1e-9:
+            # rows: heel − s N ≥ 0 and tip − s N ≥ 0, with N = Q1, heel = Q2 / lever, tip = N − heel
+            s = FOOT_SHARE
+            Q1, Q2 = (H[1, 3:], base[1]), (H[2, 3:], base[2])
+            heel = (Q2[0] / lever, Q2[1] / lever)
+            rows = [
+                (heel[0] - s * Q1[0], heel[1] - s * Q1[1]),
+                ((1 - s) * Q1[0] - heel[0], (1 - s) * Q1[1] - heel[1]),
+            ]
+            a2c = _least_change(np.array(a2c, dtype=float), rows)
+        return np.array(H[3:, 3:] @ a2c + base[3:])
 
 def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weight=1.0) -> np.ndarray:
     """τ (3,) of Eq. 9 for the joint accelerations ``a_joints`` (3,), the ankle's steering the foot.
@@ -172,3 +195,17 @@ def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weig
         aa[0] += weight * (steer - aa[0])
     ap = -np.linalg.solve(hpp, b[:p] + H[:p, p:] @ aa)
     return np.array(H[p:, :p] @ ap + H[p:, p:] @ aa + b[p:])
+
+
+def _least_change(a: np.ndarray, rows) -> np.ndarray:
+    """The nearest point to ``a`` with g · a + h ≥ 0 for the (g, h) of ``rows`` (at most two rows)."""
+    violated = [(g, h) for g, h in rows if g @ a + h < 0.0]
+    if not violated:
+        return a
+    for g, h in violated:  # one row active
+        trial = a - (g @ a + h) / (g @ g) * g
+        if all(gg @ trial + hh >= -1e-9 for gg, hh in rows):
+            return trial
+    G = np.array([g for g, _ in rows])  # both active: the least change onto their intersection
+    r = np.array([g @ a + h for g, h in rows])
+    return a - G.T @ np.linalg.lstsq(G @ G.T, r, rcond=None)[0]
