@@ -4,7 +4,7 @@
    against ``pin.aba``; its Jacobian against ``pin.computeABADerivatives`` (agreement checked first).
 2. Whole solves (``optimize_jump``, IPOPT + MUMPS, exact Hessian), each followed by the tracked simulation:
    a small problem (the test suite's size) and, without ``--quick``, the default highest vertical jump with
-   ideal and RE 40 actuators and the RE 40 long jump of 0.35 m — status, iterations, solve time, the plan's
+   ideal and RE 40 actuators, the RE 40's longest jump and its long jump of 0.35 m — status, iterations, solve time, the plan's
    and the simulated run's height or distance, landed.
 
 Run: ``.venv/bin/python -m benchmarks.optimizer`` (``--quick``: the small problem only).
@@ -93,6 +93,7 @@ def solves(quick: bool) -> None:
         cases += [
             ("ideal", "highest vertical jump", JumpProblem()),
             ("re40", "highest vertical jump", JumpProblem()),
+            ("re40", "longest jump", JumpProblem(objective="distance")),
             ("re40", "long jump 0.35 m", JumpProblem(objective="distance", distance=0.35)),
         ]
     print("\nwhole solves and their tracked runs (IPOPT 3.14.19, MUMPS, exact Hessian)")
