@@ -4,8 +4,8 @@
    against ``pin.aba``; its Jacobian against ``pin.computeABADerivatives`` (agreement checked first).
 2. Whole solves (``optimize_jump``, IPOPT + MUMPS, exact Hessian), each followed by the tracked simulation:
    a small problem (the test suite's size) and, without ``--quick``, the default highest vertical jump with
-   ideal and RE 40 actuators, the RE 40's longest jump and its long jump of 0.35 m — status, iterations, solve time, the plan's
-   and the simulated run's height or distance, landed.
+   ideal and RE 40 actuators, the RE 40's longest jump and its long jump of 0.35 m — status, iterations,
+   solve time, the plan's and the simulated run's height or distance, landed.
 
 Run: ``.venv/bin/python -m benchmarks.optimizer`` (``--quick``: the small problem only).
 """

@@ -37,7 +37,7 @@ def add_optimize_parser(sub, positive, actuator_arguments) -> None:
         "--height",
         type=positive,
         default=None,
-        help="with --objective height: reach this apex (m) with the least effort instead of the highest",
+        help="with --objective height: the highest jump capped at this apex (m)",
     )
     p.add_argument(
         "--distance",

@@ -175,6 +175,7 @@ class PlanTracker:
             a2c = _least_change(np.array(a2c, dtype=float), rows)
         return np.array(H[3:, 3:] @ a2c + base[3:])
 
+
 def _steer_foot(model, data, q, v, n_passive: int, a_foot: float, a_joints, weight=1.0) -> np.ndarray:
     """τ (3,) of Eq. 9 for the joint accelerations ``a_joints`` (3,), the ankle's steering the foot.
 

@@ -22,7 +22,8 @@ class JumpProblem:
     Attributes:
         objective: "height" (the highest apex of the COG above its lift-off height, the foot landing where it
             took off) or "distance" (the tip's displacement from take-off to touchdown).
-        height: with "height", the apex to reach, m (the effort is then minimised); None: the highest jump.
+        height: with "height", the apex to reach, m (the highest jump capped at it: the plan reaches it when
+            the robot can); None: the highest jump.
         distance: with "distance", the displacement to reach, m (the effort is then minimised); None: the
             longest jump.
         nodes: shooting intervals of the push-off, flight and landing (the torque held over each).

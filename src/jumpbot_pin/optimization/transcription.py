@@ -70,7 +70,11 @@ class JumpTranscription:
         foot_state = self._flight(v["X1"], v["X2"], v["U2"], v["T2"])
         self._landing(v["X2"], v["X3"], v["U3"], v["T3"], foot_state)
         if problem.height is not None:
-            opti.subject_to(self.apex() == problem.height)
+            # the highest jump capped at the height (as the lift-off speed vz ≤ √(2 g h)): it converges like
+            # the highest jump, where an equality with the effort as the objective wanders for long
+            X = v["X2"]
+            vz = self.symbolic.com_velocity(X[:6, 0], X[6:, 0])[1]
+            opti.subject_to(vz <= float(np.sqrt(2 * self.symbolic.gravity * problem.height)))
         opti.minimize(self._objective())
         self._initial_guess()
 
@@ -177,7 +181,7 @@ class JumpTranscription:
             U, T, n = v["U" + k], v["T" + k], p.nodes[int(k) - 1]
             cost += p.effort_weight * ca.sumsqr(U) * T / n
             cost += p.smoothness_weight * ca.sumsqr(U[:, 1:] - U[:, :-1])
-        if p.objective == "height" and p.height is None:
+        if p.objective == "height":
             cost -= self.apex()
         elif p.distance is None:
             cost -= v["X2"][0, -1]
