@@ -7,7 +7,6 @@ hand-planned jump), summary.json (plan, run and their gap) and, with ``--html``,
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -216,6 +215,3 @@ def _mm(x):
 
 def _ms(x):
     return "n/a" if x is None else f"{1000 * x:+.1f} ms"
-
-
-_ = argparse  # (the parser objects come from cli.py)

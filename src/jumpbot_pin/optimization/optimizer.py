@@ -9,7 +9,6 @@ import numpy as np
 
 from ..dynamics.jumpbot import Jumpbot
 from ..errors import OptimizationError
-from .casadi_import import ca
 from .plan import OptimalPlan, SolveReport
 from .problem import JumpProblem
 from .transcription import JumpTranscription
@@ -179,6 +178,3 @@ def _settings(problem: JumpProblem) -> dict:
             value = {k: getattr(value, k) for k in value.__dataclass_fields__}
         out[name] = list(value) if isinstance(value, tuple) else value
     return out
-
-
-_ = ca  # (CasADi is imported through casadi_import, which checks its version)
