@@ -8,7 +8,8 @@ with the passive coordinates handled by Eq. 6: q3 on the tip hinge during the pu
 the foot's angle q3 steered indirectly, through Eq. 6, by the ankle (to ``touchdown_tilt`` short of flat:
 the tip lands first); on the tip after the touchdown the foot rolled gently onto its heel the same way; on
 the flat foot (no passive coordinate) τ = H₃₃ q̈2c + b₃ of the air model with the foot held
-(q̇1..3 = q̈1..3 = 0). Every phase follows the plan's clock: the reference is continuous at the planned
+(q̇1..3 = q̈1..3 = 0), q̈2c changed by the least amount that keeps the tip and the heel loaded (the ZMP
+inside the foot). Every phase follows the plan's clock: the reference is continuous at the planned
 lift-off whenever the simulated one happens, and the landing's braking starts when the plan's does, as the
 fall goes on as planned whether the foot lands a little early or late. After the plan's end the final pose
 is held.
