@@ -1,21 +1,21 @@
 """The jump as a nonlinear program: direct multiple shooting over three phases, RK4, IPOPT.
 
-Decision variables: each phase's node states X (one column per node), torques U (held over an interval, one
-RK4 step of h = T / N), and its duration T. Constraints (all hard):
+Decision variables: each phase's node states X (one column per node), torques U (held over an interval of
+``substeps`` RK4 steps, T / N long), and its duration T. Constraints (all hard):
 
 - push-off on the tip hinge from the crouch at rest: Fz ≥ 0 and |Fx| ≤ μ Fz at both ends of every
   interval, lift-off at its end (Fz(x_N, u_N−1) = 0), the COG's angular momentum 0 there (no spin);
 - flight from the lift-off state (tip at rest), every point above the floor, touchdown with the foot flat
-  (tip and heel on the floor together) at the take-off point (height) or further on (distance);
+  (tip and heel on the floor together) at the take-off point (height) or further on (distance), the foot
+  coming down at ≤ ``touchdown_speed`` and turning slowly over the last ``approach_nodes``;
 - the flat touchdown: a plastic impact whose tip and heel impulses push, inside the cone;
 - landing on the flat foot: tip and heel each carry ≥ ``zmp_margin`` of the normal force, the cone; at rest
-  at the end, in static balance, the COG over the middle of the foot;
+  at the end, in static balance, the COG over the middle of the foot, high enough, the trunk upright;
 - in every phase: joint angles inside the limits less a margin, joint speeds below ``speed_limit``, the
   torque inside the actuators' envelope less ``torque_margin`` at the speeds of both ends of each interval
   (the RE 40: the current cap and the supply's line, ``GearedMotors.linear_envelope``).
-The RK4 takes ``substeps`` steps per interval.
-Objective: −apex (vz² / 2g at lift-off) or −distance (or, for a set distance, the effort), plus small
-∫|τ|² dt and Σ|Δτ|² terms.
+Objective: −apex (vz² / 2g at lift-off; a set height caps vz) or −distance (or, for a set distance, the
+effort), plus small ∫|τ|² dt and Σ|Δτ|² terms.
 """
 
 from __future__ import annotations
