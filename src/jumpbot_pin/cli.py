@@ -211,7 +211,10 @@ def main(argv: list[str] | None = None) -> int:
             return run_optimize(args, _load_robot)
         return _jump(args)
     except InfeasibleJumpError as exc:
-        print(f"jumpbot: infeasible jump: {exc}", file=sys.stderr)
+        hint = ""
+        if args.command in ("jump", "plan"):  # beyond the quintic family: the optimiser may find it
+            hint = " (the optimiser finds higher jumps beyond this motion family: jumpbot optimize)"
+        print(f"jumpbot: infeasible jump: {exc}{hint}", file=sys.stderr)
         return 1
     except InvalidArgumentError as exc:
         option = "--" + exc.argument.replace("push_off_duration", "duration").replace("_", "-")
