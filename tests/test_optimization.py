@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from support.contacts import flat_block_rows, impulse_dynamics, point_rows, symmetric
+from support.rk4 import rk4
 
 import jumpbot_pin
 from jumpbot_pin.dynamics.foot_contact import FloorContacts
@@ -334,17 +335,6 @@ def test_apex_is_the_liftoff_com_velocity_and_the_flight_is_ballistic(solved):
 
 
 # -- 2. the shooting defects against an independent integrator ---------------------------------------------
-def rk4(rhs, x, h, steps):
-    dt = h / steps
-    for _ in range(steps):
-        k1 = rhs(x)
-        k2 = rhs(x + 0.5 * dt * k1)
-        k3 = rhs(x + 0.5 * dt * k2)
-        k4 = rhs(x + dt * k3)
-        x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
-
-
 def phase_state(plan: OptimalPlan, phase: str, k: int) -> np.ndarray:
     """A row's integrated state: push-off (q3..q6, q̇3..q̇6), flight (q, q̇), landing (q4..q6, q̇4..q̇6)."""
     first = {"push_off": 2, "flight": 0, "landing": 3}[phase]

@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 from support.contacts import flat_block_rows, impulse_dynamics, point_rows, symmetric
+from support.rk4 import rk4
 
 import jumpbot_pin
 from jumpbot_pin.dynamics.foot_contact import FloorContacts
@@ -81,18 +82,6 @@ def assert_relative(what: str, model, reference, rtol: float) -> None:
 def torque(u: np.ndarray) -> np.ndarray:
     """Generalized force (6,) of the motor torques u (3,) on the driven joints q4..q6."""
     return np.r_[0.0, 0.0, 0.0, u]
-
-
-def rk4(rhs, x: np.ndarray, h: float, substeps: int) -> np.ndarray:
-    """``substeps`` classical RK4 steps of ẋ = rhs(x) over h (NumPy)."""
-    dt = h / substeps
-    for _ in range(substeps):
-        k1 = rhs(x)
-        k2 = rhs(x + 0.5 * dt * k1)
-        k3 = rhs(x + 0.5 * dt * k2)
-        k4 = rhs(x + dt * k3)
-        x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return x
 
 
 def held_foot_rows(model: pin.Model, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
