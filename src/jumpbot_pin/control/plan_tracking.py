@@ -72,8 +72,7 @@ class PlanTracker:
         self._model = robot.air.model
         self.foot = FloorContacts(robot.air.model, 0.0)
         self._data = self._model.createData()
-        self._push_off = plan.sampler("push_off")
-        self._flight = plan.sampler("flight")
+        self._airborne = plan.airborne_reference()
         self._landing = plan.sampler("landing")
         self._tilt = Quintic.fit(float(plan.durations[1]), (0.0, 0.0, 0.0), (-self.touchdown_tilt, 0.0, 0.0))
         self.reset()
@@ -98,12 +97,9 @@ class PlanTracker:
             landed_at is not None
         ):  # (on the plan's clock: the fall goes on as planned whenever the foot lands)
             return self._landing(max(t - self.plan.touchdown_time, 0.0))
-        liftoff = self.plan.liftoff_time
-        if t <= liftoff:
-            return self._push_off(t)
-        d = self._flight(t - liftoff)
-        tilt = self._tilt.scalar(t - liftoff)
-        d[[0, 4, 8]] += tilt
+        d = self._airborne(t)
+        if t > self.plan.liftoff_time:
+            d[[0, 4, 8]] += self._tilt.scalar(t - self.plan.liftoff_time)
         return d
 
     def __call__(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -212,10 +212,8 @@ def _joint_error(plan: OptimalPlan, result: SimulationResult, touchdown: float |
     rows = result.t < end
     if not np.any(rows):
         return {"joint_error_rms_rad": None, "joint_error_max_rad": None}
-    push, flight = plan.sampler("push_off"), plan.sampler("flight")
-    desired = np.array(
-        [(push(t) if t <= plan.liftoff_time else flight(t - plan.liftoff_time))[1:4] for t in result.t[rows]]
-    )
+    reference = plan.airborne_reference()
+    desired = np.array([reference(t)[1:4] for t in result.t[rows]])
     error = desired - result.q[rows, 3:]
     return {
         "joint_error_rms_rad": float(np.sqrt(np.mean(error**2))),

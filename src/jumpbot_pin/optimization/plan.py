@@ -111,6 +111,19 @@ class OptimalPlan:
         t, q, v, a = self.reference[phase]
         return HermiteTable(t - t[0], q, v, a)
 
+    def airborne_reference(self):
+        """The push-off's and the flight's reference on the plan's clock, as one function of t (s).
+
+        t → stacked (q, q̇, q̈) of q3..q6 (12,): the push-off's until the planned lift-off, then the
+        flight's (continuous there: the flight starts from the push-off's last state).
+        """
+        push, flight, liftoff = self.sampler("push_off"), self.sampler("flight"), self.liftoff_time
+
+        def reference(t: float) -> np.ndarray:
+            return push(t) if t <= liftoff else flight(t - liftoff)
+
+        return reference
+
     def peak_torque(self) -> np.ndarray:
         """(3,) largest |τ| of each motor over the plan, N m."""
         return np.max(np.abs(self.tau), axis=0)
