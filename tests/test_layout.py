@@ -28,12 +28,14 @@ LAYERS = {
     "control": 6,
     "simulation": 7,
     "jump": 8,
-    "output": 9,
-    "cli": 10,
-    "cli_optimize": 10,
-    "__main__": 11,
-    "compat": 11,
-    "__init__": 11,
+    "robustness": 9,
+    "output": 10,
+    "cli": 11,
+    "cli_optimize": 11,
+    "cli_robustness": 11,
+    "__main__": 12,
+    "compat": 12,
+    "__init__": 12,
 }
 
 

@@ -93,6 +93,9 @@ DEFAULT_MAX_WALL_TIME = 600.0
 #: How a landing may end (``control.jump_controller.FINISHES``, not imported: ``--help`` stays fast; tested).
 FINISH_CHOICES = ("flat", "tiptoe")
 
+#: The jump controllers (``robustness.trial.CONTROLLERS``, not imported: ``--help`` stays fast; tested).
+CONTROLLER_CHOICES = ("paper", "robust")
+
 #: The actuator model the command line uses unless told otherwise.
 DEFAULT_ACTUATORS = "re40"
 
@@ -169,6 +172,28 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=0.8,
         help="friction coefficient of the floor at the tip and the heel (Coulomb) (default 0.8)",
     )
+    jump.add_argument(
+        "--controller",
+        choices=CONTROLLER_CHOICES,
+        default="paper",
+        help="the jump controller: paper (Eqs. 9-10 on the planned joints, the paper's law) or robust (the "
+        "same law with contact- and impact-aware velocities, the COG's drift corrected through Eq. 6, the "
+        "envelope respected, and a landing that copes with a wrong model) (default paper)",
+    )
+    jump.add_argument(
+        "--replay",
+        type=int,
+        default=None,
+        metavar="SEED",
+        help="simulate the perturbed robot of a robustness study's trial (its seed, from summary.json): the "
+        "controller keeps the nominal model",
+    )
+    jump.add_argument(
+        "--perturbation",
+        type=Path,
+        default=None,
+        help="with --replay: the study's perturbation file (default: the realistic set)",
+    )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
@@ -190,6 +215,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
     from .cli_optimize import add_optimize_parser
 
     add_optimize_parser(sub, _positive, _add_actuator_arguments)
+    from .cli_robustness import add_robustness_parsers
+
+    add_robustness_parsers(sub, _positive)
     return parser
 
 
@@ -209,6 +237,10 @@ def main(argv: list[str] | None = None) -> int:
             from .cli_optimize import run_optimize
 
             return run_optimize(args, _load_robot)
+        if args.command in ("robustness", "sweep"):
+            from .cli_robustness import run_robustness, run_sweep
+
+            return run_robustness(args) if args.command == "robustness" else run_sweep(args)
         return _jump(args)
     except InfeasibleJumpError as exc:
         hint = ""
@@ -297,7 +329,7 @@ def _progress_bar(mode: str, t_final: float):
 
 
 def _jump(args) -> int:
-    from .control.jump_controller import LandingSettings
+    from .control.jump_controller import JumpController, LandingSettings
     from .jump.run import run_jump
     from .output.report import human_summary
     from .output.run_folder import OutputFolder
@@ -305,21 +337,36 @@ def _jump(args) -> int:
     out: Path = args.out
     html: Path | None = args.html
     with OutputFolder(out, extra=[html] if html is not None else []) as folder:  # checked and locked
-        robot = _load_robot(args)
-        target = _target(args)
+        if args.finish != "flat" and (args.controller == "robust" or args.replay is not None):
+            raise InvalidArgumentError("finish", "the robust controller and --replay land flat", 1)
+        if args.perturbation is not None and args.replay is None:
+            raise InvalidArgumentError("perturbation", "applies with --replay SEED only", 1)
         bar, update = _progress_bar(args.progress, args.t_final)
         start = time.perf_counter()
         try:
-            outcome = run_jump(
-                robot,
-                target,
-                t_final=args.t_final,
-                control_rate=args.control_rate,
-                friction_coefficient=args.friction,
-                landing=LandingSettings(finish=args.finish),
-                progress=update,
-                max_wall_time=args.max_wall_time,
-            )
+            if args.replay is not None:
+                from .cli_robustness import replay_trial
+
+                robot, outcome = replay_trial(args)
+            else:
+                robot = _load_robot(args)
+                controller_type = JumpController
+                landing = LandingSettings(finish=args.finish)
+                if args.controller == "robust":
+                    from .control.robust_jump import RobustJumpController
+
+                    controller_type, landing = RobustJumpController, None
+                outcome = run_jump(
+                    robot,
+                    _target(args),
+                    t_final=args.t_final,
+                    control_rate=args.control_rate,
+                    friction_coefficient=args.friction,
+                    landing=landing,
+                    progress=update,
+                    max_wall_time=args.max_wall_time,
+                    controller_type=controller_type,
+                )
         finally:
             if bar is not None:
                 bar.close()

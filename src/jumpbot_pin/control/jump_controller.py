@@ -95,6 +95,12 @@ class LandingSettings:
         stand_duration: time to move the COG from the heel strike to the standing pose, s.
         stand_knee: the knee angle of the standing pose, rad (straighter legs: less knee torque).
         kp_stand, kd_stand: COG and trunk tracking on the flat foot, 1/s², 1/s.
+        zmp_hard_margin: None (the paper's law), or a smaller share of the foot that the ZMP may use while
+            the COG itself is outside the ``zmp_margin`` strip, so the law can bring it back (with one
+            margin the ZMP limit holds a COG outside the strip where it is, or pushes it further out).
+        friction_share: None (the paper's law: no limit), or μ_c: after touchdown the COG's horizontal
+            acceleration is limited to |ẍ_c| ≤ μ_c (z̈_c + g), so the foot is not asked for more friction
+            than a floor of μ ≥ μ_c gives.
     """
 
     depth: float = 0.10
@@ -117,6 +123,8 @@ class LandingSettings:
     stand_knee: float = 0.35
     kp_stand: float = 100.0
     kd_stand: float = 20.0
+    friction_share: float | None = None
+    zmp_hard_margin: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -146,6 +154,12 @@ class LandingSettings:
         pose = self.landing_pose
         if len(pose) != 2 or not all(is_real(a) and math.isfinite(a) for a in pose):
             raise InvalidArgumentError("landing_pose", "expected two finite angles (knee, hip), rad", pose)
+        hard = self.zmp_hard_margin
+        if hard is not None and (not is_real(hard) or not 0 <= hard <= self.zmp_margin):
+            raise InvalidArgumentError("zmp_hard_margin", "expected None or a share in [0, zmp_margin]", hard)
+        share = self.friction_share
+        if share is not None and (not is_real(share) or not math.isfinite(share) or share <= 0):
+            raise InvalidArgumentError("friction_share", "expected None or a positive μ", share)
         if self.finish not in FINISHES:
             raise InvalidArgumentError("finish", f"expected one of {FINISHES}", self.finish)
 
@@ -258,8 +272,7 @@ class JumpController:
             return self._standing(t, q, v)
         if t <= self.plan.duration:
             ep.mode = JumpMode.PUSH_OFF
-            d = self._push_off(t)
-            return self._ground_tracking(q, v, d[0:3], d[3:6], d[6:9])
+            return self._push_off_command(t, q, v)
         # Push-off over, foot still loaded: bring the joints to rest; the foot unloads and the robot leaves.
         if ep.stop is None:
             ep.mode = JumpMode.STOP_ON_GROUND
@@ -271,6 +284,11 @@ class JumpController:
             )
         qd, vd, ad = ep.stop(t - ep.stop_start)
         return self._ground_tracking(q, v, qd, vd, ad)
+
+    def _push_off_command(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The push-off's torque (3,): Eqs. 9-10 tracking the planned joint motion (the paper's law)."""
+        d = self._push_off(t)
+        return self._ground_tracking(q, v, d[0:3], d[3:6], d[6:9])
 
     def _ground_tracking(self, q, v, qd, vd, ad) -> np.ndarray:
         """Eqs. 9-10 on the ground model; the control acceleration q̈2c is kept (the flight starts from it)."""
@@ -344,7 +362,15 @@ class JumpController:
             omega2 = max((self.gravity + az) / height, 1.0)
             k1, k2, k3 = gains_from_polynomial(self._balance_polynomial, omega2)
             ax = -k1 * x - k2 * vx - k3 * momentum / (self.task.mass * height)
-        return self.task.solve(qg, vg, (ax, az), at)[1][1:]
+        return self.task.solve(qg, vg, (self._within_friction(ax, az), az), at)[1][1:]
+
+    def _within_friction(self, ax: float, az: float) -> float:
+        """ẍ_c limited to ± μ_c (z̈_c + g) when ``landing.friction_share`` is set (else unchanged)."""
+        share = self.landing.friction_share
+        if share is None:
+            return ax
+        room = share * max(self.gravity + az, 0.0)
+        return min(max(ax, -room), room)
 
     def _standing(self, t, q, v):
         ep = self._episode
@@ -383,11 +409,22 @@ class JumpController:
         ax = axd + kp * (xd - x) + kd * (vxd - vx)
         az = azd + kp * (zd - z) + kd * (vzd - vz)
         at = atd + kp * (td - trunk) + kd * (vtd - trunk_rate)
+        ax += self._stand_correction(t, xd - x)
         az = max(az, -0.5 * self.gravity)  # the floor must keep pushing
+        ax = self._within_friction(ax, az)
         tip, heel = float(q[0]), float(q[0] + self.foot.heel_offset(q[2])[0])
-        margin = settings.zmp_margin * abs(tip - heel)
+        share = settings.zmp_margin
+        if settings.zmp_hard_margin is not None:
+            strip = (min(tip, heel) + share * abs(tip - heel), max(tip, heel) - share * abs(tip - heel))
+            if not strip[0] <= x <= strip[1]:
+                share = settings.zmp_hard_margin
+        margin = share * abs(tip - heel)
         support = (min(tip, heel) + margin, max(tip, heel) - margin)
         return law.torque(q, v, (ax, az), at, support=support)
+
+    def _stand_correction(self, t: float, error: float) -> float:
+        """An addition to the flat-foot law's ẍ_c* for the COG's error ``error`` (m) at t: none here."""
+        return 0.0
 
     def stand_height(self, q: np.ndarray, middle: float, knee: float) -> float:
         """COG height (m) of a pose on the foot at q (its q1, q2, q3), the knee at ``knee`` (rad).

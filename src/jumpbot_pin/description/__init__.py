@@ -7,4 +7,6 @@ from .build import build_model, check_built_model
 from .urdf import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
 
 __all__ = ["DEFAULT_URDF", "JUMPBOT_LINKS", "RobotDescription", "build_model", "check_built_model"]
-__all__ += ["load_description"]
+__all__ += ["load_description", "DescriptionChanges", "vary_description"]
+
+from .variants import DescriptionChanges, vary_description  # noqa: E402

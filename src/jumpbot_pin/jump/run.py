@@ -51,11 +51,21 @@ def run_jump(
     friction_coefficient: float = 0.8,
     progress=None,
     max_wall_time: float | None = None,
+    plant: Jumpbot | None = None,
+    interface=None,
+    controller_type=JumpController,
+    plan: PushOffPlan | None = None,
 ) -> JumpOutcome:
     """Plan and simulate a vertical jump from the crouch at rest, and summarise it.
 
     ``max_wall_time`` (s, or None) bounds the simulation's wall-clock time (see
     :func:`~jumpbot_pin.simulation.simulate`).
+
+    A robot that is not its model: the plan and the controller use ``robot``, the simulation ``plant`` (a
+    perturbed robot, default ``robot``); ``interface(controller) -> controller`` puts sensors, delay and
+    torque errors between them (:class:`~jumpbot_pin.robustness.HardwareLoop`). ``controller_type`` is
+    the jump controller's class (:class:`JumpController`, the paper's law, or a subclass with the same
+    arguments). ``plan``: the push-off planned before for ``robot`` and ``target`` (not planned again).
 
     Raises:
         InfeasibleJumpError: the push-off needs more torque than the motors give (checked before simulating).
@@ -63,12 +73,15 @@ def run_jump(
         SimulationError: the simulation failed or took longer than ``max_wall_time``.
     """
     target = target or JumpTarget()
-    plan = plan_push_off(robot, target)
-    controller = JumpController(robot, plan, gains=gains, landing=landing)
+    plan = plan_push_off(robot, target) if plan is None else plan
+    plant = robot if plant is None else plant
+    controller = controller_type(robot, plan, gains=gains, landing=landing)
     q0, v0 = controller.initial_state
+    if interface is not None:
+        controller = interface(controller)
     start = time.perf_counter()
     result = simulate(
-        robot,
+        plant,
         controller,
         q0,
         v0,
@@ -80,5 +93,5 @@ def run_jump(
         max_wall_time=max_wall_time,
     )
     wall = time.perf_counter() - start
-    metrics = summarize(robot, plan, result, wall_time=wall, friction_coefficient=friction_coefficient)
+    metrics = summarize(plant, plan, result, wall_time=wall, friction_coefficient=friction_coefficient)
     return JumpOutcome(plan=plan, result=result, metrics=metrics)
