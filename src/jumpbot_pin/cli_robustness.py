@@ -79,6 +79,12 @@ def add_robustness_parsers(sub, positive) -> None:
     )
     p.add_argument("--actuator", choices=("re40", "ideal"), default="re40", help="motor model (default re40)")
     p.add_argument(
+        "--t-final",
+        type=positive,
+        default=2.0,
+        help="simulated time per trial, s (default 2.0; a success needs the robot at rest at the end)",
+    )
+    p.add_argument(
         "--out", type=Path, default=Path("out/robustness"), help="output folder (default out/robustness)"
     )
     _add_engine_arguments(p)
@@ -150,6 +156,7 @@ def run_robustness(args) -> int:
             controller=name,
             actuators=args.actuator,
             root_seed=args.seed,
+            t_final=args.t_final,
         )
         run = run_study(
             run_trial,

@@ -409,7 +409,6 @@ class JumpController:
         ax = axd + kp * (xd - x) + kd * (vxd - vx)
         az = azd + kp * (zd - z) + kd * (vzd - vz)
         at = atd + kp * (td - trunk) + kd * (vtd - trunk_rate)
-        ax += self._stand_correction(t, xd - x)
         az = max(az, -0.5 * self.gravity)  # the floor must keep pushing
         ax = self._within_friction(ax, az)
         tip, heel = float(q[0]), float(q[0] + self.foot.heel_offset(q[2])[0])
@@ -421,10 +420,6 @@ class JumpController:
         margin = share * abs(tip - heel)
         support = (min(tip, heel) + margin, max(tip, heel) - margin)
         return law.torque(q, v, (ax, az), at, support=support)
-
-    def _stand_correction(self, t: float, error: float) -> float:
-        """An addition to the flat-foot law's ẍ_c* for the COG's error ``error`` (m) at t: none here."""
-        return 0.0
 
     def stand_height(self, q: np.ndarray, middle: float, knee: float) -> float:
         """COG height (m) of a pose on the foot at q (its q1, q2, q3), the knee at ``knee`` (rad).

@@ -61,11 +61,11 @@ class RobustSettings:
     torque_margin: float = 0.5
     stand_knee: float = 0.6
     zmp_margin: float = 0.08
-    zmp_hard_margin: float | None = None
+    zmp_hard_margin: float | None = 0.03
+    kp_stand: float = 196.0
+    kd_stand: float = 28.0
     estimator_time_constant: float = 1.06e-3
     roll_window: float = 0.06
-    ki_stand: float = 100.0
-    max_integral: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("kp_com", "kd_com", "friction_share", "zmp_margin"):
@@ -135,6 +135,8 @@ class RobustJumpController(JumpController):
                 stand_knee=self.robust.stand_knee,
                 zmp_margin=self.robust.zmp_margin,
                 zmp_hard_margin=self.robust.zmp_hard_margin,
+                kp_stand=self.robust.kp_stand,
+                kd_stand=self.robust.kd_stand,
             )
         self._model = robot.air.model
         self._data = robot.air.model.createData()
@@ -148,8 +150,7 @@ class RobustJumpController(JumpController):
         self._phase = None
         self._impact_time = 0.0
         self._impact_jump = None
-        self._stand_clock = None
-        self._stand_integral = 0.0
+
 
     def __call__(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Motor torques (3,) N m, as :meth:`JumpController.__call__`, from impact-aware velocities."""
@@ -173,22 +174,6 @@ class RobustJumpController(JumpController):
             else:
                 v = v + fade * self._impact_jump
         return super().__call__(t, phase, q, contact_consistent(phase, v))
-
-    def _stand_correction(self, t: float, error: float) -> float:
-        """Integral action on the COG's horizontal error on the flat foot: k_i ∫ e dt, ≤ ``max_integral``.
-
-        A wrong model's gravity torques push the COG off its target with a steady force that a PD law only
-        meets with a steady error — towards an end of the foot, where the ZMP limit then caps the correction.
-        """
-        s = self.robust
-        if self._stand_clock is None:
-            self._stand_clock, self._stand_integral = t, 0.0
-        step = t - self._stand_clock
-        if step > 0.0:
-            self._stand_clock = t
-            limit = s.max_integral / s.ki_stand if s.ki_stand > 0 else 0.0
-            self._stand_integral = min(max(self._stand_integral + step * error, -limit), limit)
-        return s.ki_stand * self._stand_integral
 
     def _landing(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """On the tip after touchdown, the foot within ``roll_window`` of flat: the flat-foot law at once.
