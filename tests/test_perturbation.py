@@ -42,7 +42,9 @@ def test_a_cog_shift_moves_that_link_cog_along_its_axes(re40_robot):
     shifted = _variant(com_shift={"thigh": (0.004, -0.002)})
     before = re40_robot.air.link_poses(STANDING)["thigh"]
     after = shifted.air.link_poses(STANDING)["thigh"]
-    a = before.angle  # the link's x axis is (−sin a, cos a) in (x, z); its z axis turned 90° counter-clockwise
+    a = (
+        before.angle
+    )  # the link's x axis is (−sin a, cos a) in (x, z); its z axis turned 90° counter-clockwise
     along, across = np.array([-np.sin(a), np.cos(a)]), np.array([-np.cos(a), -np.sin(a)])
     np.testing.assert_allclose(after.cog - before.cog, 0.004 * along - 0.002 * across, atol=1e-12)
     np.testing.assert_allclose(after.joint, before.joint, atol=1e-15)
@@ -73,11 +75,15 @@ def test_a_length_scale_moves_the_next_joint_and_keeps_the_mass(re40_robot):
 def test_a_gear_ratio_scales_torque_speed_and_rotor_inertia(re40_robot):
     geared = design_robot(Design(gear_ratio=10.0))
     ratio = 10.0 / 8.0
-    np.testing.assert_allclose(geared.actuators.armature, ratio**2 * re40_robot.actuators.armature, rtol=1e-12)
+    np.testing.assert_allclose(
+        geared.actuators.armature, ratio**2 * re40_robot.actuators.armature, rtol=1e-12
+    )
     # below the voltage line the torque at rest is N η k_t I_max: it scales with N
     np.testing.assert_allclose(geared.torque_limit, ratio * re40_robot.torque_limit, rtol=1e-12)
     free = [p.supply_voltage / (p.motor.torque_constant * p.gear_ratio) for p in geared.actuators.parameters]
-    free0 = [p.supply_voltage / (p.motor.torque_constant * p.gear_ratio) for p in re40_robot.actuators.parameters]
+    free0 = [
+        p.supply_voltage / (p.motor.torque_constant * p.gear_ratio) for p in re40_robot.actuators.parameters
+    ]
     np.testing.assert_allclose(free, np.array(free0) / ratio, rtol=1e-12)
 
 
@@ -167,7 +173,9 @@ def test_bad_perturbations_are_refused_by_name(data):
 
 
 def test_the_plant_of_a_world(re40_robot):
-    world = World(changes=DescriptionChanges(mass_scale={"trunk": 1.1}), gear_efficiency=0.8, supply_fraction=0.9)
+    world = World(
+        changes=DescriptionChanges(mass_scale={"trunk": 1.1}), gear_efficiency=0.8, supply_fraction=0.9
+    )
     plant = perturbed_robot(world)
     assert plant.mass == pytest.approx(re40_robot.mass + 0.1 * 2.031, abs=1e-12)
     parameters = plant.actuators.parameters[0]
@@ -176,7 +184,7 @@ def test_the_plant_of_a_world(re40_robot):
     assert perturbed_robot(World()) is perturbed_robot(World())  # the nominal robot itself
 
 
-# -- the hardware loop ----------------------------------------------------------------------------------------
+# -- the hardware loop ---------------------------------------------------------------------------------
 class TimeTorque:
     """A controller whose torque is a function of time only (so a delay shows as a time shift)."""
 

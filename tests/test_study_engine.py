@@ -89,7 +89,9 @@ def test_a_real_scheduler_and_two_workers_give_the_same_table(serial, tmp_path):
             address = match.group(1) if match else None
         assert address, "the scheduler did not report its address"
         for _ in range(2):
-            workers.append(_start(["worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard"]))
+            workers.append(
+                _start(["worker", address, "--nthreads", "1", "--nworkers", "1", "--no-dashboard"])
+            )
         import distributed
 
         with distributed.Client(address, timeout="30s") as client:
@@ -105,10 +107,12 @@ def test_a_real_scheduler_and_two_workers_give_the_same_table(serial, tmp_path):
 def test_a_killed_study_resumes_to_the_same_table(serial, tmp_path):
     out = tmp_path / "study"
     command = [
-        sys.executable, "-m", "jumpbot_pin", "robustness", "--samples", str(SAMPLES), "--controller", "robust",
-        "--workers", "2", "--t-final", str(T_FINAL), "--out", str(out), "--quiet", "--no-plots",
+        sys.executable, "-m", "jumpbot_pin", "robustness", "--samples", str(SAMPLES), "--controller",
+        "robust", "--workers", "2", "--t-final", str(T_FINAL), "--out", str(out), "--quiet", "--no-plots",
     ]  # fmt: skip
-    driver = subprocess.Popen(command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    driver = subprocess.Popen(
+        command, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     folder = out / "robust"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and (not folder.exists() or len(done_ids(folder)) < 4):

@@ -95,9 +95,6 @@ class LandingSettings:
         stand_duration: time to move the COG from the heel strike to the standing pose, s.
         stand_knee: the knee angle of the standing pose, rad (straighter legs: less knee torque).
         kp_stand, kd_stand: COG and trunk tracking on the flat foot, 1/s², 1/s.
-        zmp_hard_margin: None (the paper's law), or a smaller share of the foot that the ZMP may use while
-            the COG itself is outside the ``zmp_margin`` strip, so the law can bring it back (with one
-            margin the ZMP limit holds a COG outside the strip where it is, or pushes it further out).
         friction_share: None (the paper's law: no limit), or μ_c: after touchdown the COG's horizontal
             acceleration is limited to |ẍ_c| ≤ μ_c (z̈_c + g), so the foot is not asked for more friction
             than a floor of μ ≥ μ_c gives.
@@ -124,7 +121,6 @@ class LandingSettings:
     kp_stand: float = 100.0
     kd_stand: float = 20.0
     friction_share: float | None = None
-    zmp_hard_margin: float | None = None
 
     def __post_init__(self) -> None:
         for name in (
@@ -154,9 +150,6 @@ class LandingSettings:
         pose = self.landing_pose
         if len(pose) != 2 or not all(is_real(a) and math.isfinite(a) for a in pose):
             raise InvalidArgumentError("landing_pose", "expected two finite angles (knee, hip), rad", pose)
-        hard = self.zmp_hard_margin
-        if hard is not None and (not is_real(hard) or not 0 <= hard <= self.zmp_margin):
-            raise InvalidArgumentError("zmp_hard_margin", "expected None or a share in [0, zmp_margin]", hard)
         share = self.friction_share
         if share is not None and (not is_real(share) or not math.isfinite(share) or share <= 0):
             raise InvalidArgumentError("friction_share", "expected None or a positive μ", share)
@@ -412,12 +405,7 @@ class JumpController:
         az = max(az, -0.5 * self.gravity)  # the floor must keep pushing
         ax = self._within_friction(ax, az)
         tip, heel = float(q[0]), float(q[0] + self.foot.heel_offset(q[2])[0])
-        share = settings.zmp_margin
-        if settings.zmp_hard_margin is not None:
-            strip = (min(tip, heel) + share * abs(tip - heel), max(tip, heel) - share * abs(tip - heel))
-            if not strip[0] <= x <= strip[1]:
-                share = settings.zmp_hard_margin
-        margin = share * abs(tip - heel)
+        margin = settings.zmp_margin * abs(tip - heel)
         support = (min(tip, heel) + margin, max(tip, heel) - margin)
         return law.torque(q, v, (ax, az), at, support=support)
 

@@ -1,23 +1,28 @@
-"""A jump controller with feedback on what decides the jump: the COG, its velocity and the angular momentum.
+"""A jump controller for a robot that is not its model: the paper's law, fed what decides the jump.
 
-The paper's push-off (:class:`~jumpbot_pin.control.jump_controller.JumpController`) tracks the planned
-joint motion and lets the passive foot angle go where the dynamics take it: on a robot that is not its
-model the COG leaves the tip with a forward velocity and the body spinning, and the landing fails.
-:class:`RobustJumpController` keeps the paper's Eqs. 9-10 (same torque law, same passive hinge) but chooses
-the control accelerations in task space, from the measured state, through the passive row of Eq. (5) —
-the indirect control of the unactuated DOF that Eq. (6) allows
-(:class:`~jumpbot_pin.dynamics.task_space.GroundTaskSolver`):
+The paper's controller (:class:`~jumpbot_pin.control.jump_controller.JumpController`) is exact on an exact
+model. On the real robot — masses, COGs and inertias a few per cent off, gears of another efficiency,
+encoders differenced at 1 kHz through a filter, a command 1–2 samples late — its push-off and flight still
+work, but 7–10 % of the landings fail (``jumpbot robustness``, README). :class:`RobustJumpController` keeps
+Eqs. 9-10 (same torque law, same passive hinge, same plan) and changes what they are fed:
 
-    z̈_c* = z̈_d + k_pz (z_d − z_c) + k_dz (ż_d − ż_c)             the plan's COG height profile
-    θ̈*  = θ̈_d + k_pθ (θ_d − θ) + k_dθ (θ̇_d − θ̇)                  the plan's trunk profile
-    ẍ_c* = −k1 x − k2 ẋ − k3 ℓ,  ℓ = L / (M z_c)                  COG over the tip, at rest, L → 0
+- **push-off**: the planned joint motion, with the COG's horizontal position and velocity regulated to the
+  plan's through Eq. 6 — on the tip hinge q̈3 = c0 + c·q̈a, so ẍ_c is affine in the actuated accelerations
+  and the least change of q̈2c along ∂ẍ_c/∂q̈a adds k_p (x_d − x) + k_d (ẋ_d − ẋ) to it (the indirect
+  control of the passive DOF the paper points to); **torque-envelope aware**: where the torques would leave
+  the motors' envelope at the joints' speeds (less ``torque_margin``) the upward push is reduced along
+  ∂z̈_c/∂q̈a until they fit — a lower jump, not a clipped balance;
+- **contact-consistent velocities**: the rates the floor holds (the tip's on the tip, the foot's on the flat
+  foot) are taken as zero, not as the lagging estimate of a differenced encoder;
+- **landing**: once the foot is within ``roll_window`` of flat after touchdown it is about to lie flat (it
+  lands 0.03 rad short): the flat-foot law runs at once, so a command that a delayed amplifier applies after
+  the heel strike is already the flat foot's (the tip law's ankle torque, applied late, lifts the heel);
+  on the flat foot the COG and trunk are held stiffer (k_p 196 /s², k_d 28 /s against 100 and 20), the ZMP
+  kept ≥ 8 % of the foot inside its ends (20 % leaves a wrong model's COG no room to come back), the COG's
+  horizontal acceleration within μ_c (z̈_c + g) of friction, and the standing knee bent 0.6 rad, away from
+  the straight knee where the COG height task is singular (:data:`ROBUST_LANDING`).
 
-with (k1, k2, k3) placing the poles of the centroidal dynamics L̇ = M z_c ẍ_c − M (z̈_c + g) x
-(:func:`~jumpbot_pin.dynamics.task_space.balance_gains`), |ẍ_c*| ≤ μ_c (z̈_c* + g) so the foot does not
-slide, and **torque-envelope awareness**: the torques are affine in z̈_c*; where they leave the motors'
-envelope at the joints' speeds (less ``torque_margin``) the push upwards is reduced until they fit — the jump
-comes out lower but balanced, instead of the motors clipping the balance away. Flight and landing are the
-paper controller's (the landing already regulates the COG and L in task space).
+Each of these was kept because the Monte Carlo study measured it (``docs/robustness.md``: ablations).
 """
 
 from __future__ import annotations
@@ -35,47 +40,34 @@ from ..planning.push_off import PushOffPlan
 from .computed_torque import TrackingGains
 from .jump_controller import JumpController, LandingSettings
 
-__all__ = ["RobustJumpController", "RobustSettings", "contact_consistent"]
+__all__ = ["ROBUST_LANDING", "RobustJumpController", "RobustSettings", "contact_consistent"]
+
+#: the robust controller's landing (see the module docstring)
+ROBUST_LANDING = LandingSettings(
+    friction_share=0.4, stand_knee=0.6, zmp_margin=0.08, kp_stand=196.0, kd_stand=28.0
+)
 
 
 @dataclass(frozen=True)
 class RobustSettings:
-    """Gains and margins of the robust push-off (SI units).
+    """What the robust controller adds to the paper's (SI units).
 
     Attributes:
-        kp_height, kd_height: COG height tracking, 1/s², 1/s. kp_trunk, kd_trunk: trunk angle, 1/s², 1/s.
-        balance_poles: poles (1/s) of (x, ẋ, ℓ) under the balance law.
-        min_omega2: floor of ω² = (g + z̈)/z in the balance gains, 1/s² (near lift-off z̈ → −g).
-        friction_share: μ_c, the floor friction the law counts on (below the floor's).
-        torque_margin: N m kept free inside the envelope.
-        estimator_time_constant: s, the velocity estimator's time constant (1 / (2π f_c) of its filter): at a
-            contact the model's impact jump is added to the estimate and fades at this rate; 0: off.
-        stand_knee: the knee of the standing pose, rad: bent enough that a COG height computed on a wrong
-            model stays reachable (the paper controller's 0.35 rad is close to the straight knee, where the
-            COG task's Jacobian is singular).
+        kp_com, kd_com: the push-off's horizontal COG regulation, 1/s², 1/s.
+        torque_margin: N m the push-off keeps free inside the envelope.
+        roll_window: rad from flat within which the foot, on its tip after touchdown, is rolling flat.
     """
 
     kp_com: float = 10.0
     kd_com: float = 3.0
-    friction_share: float = 0.4
     torque_margin: float = 0.5
-    stand_knee: float = 0.6
-    zmp_margin: float = 0.08
-    zmp_hard_margin: float | None = 0.03
-    kp_stand: float = 196.0
-    kd_stand: float = 28.0
-    estimator_time_constant: float = 1.06e-3
     roll_window: float = 0.06
 
     def __post_init__(self) -> None:
-        for name in ("kp_com", "kd_com", "friction_share", "zmp_margin"):
+        for name in ("kp_com", "kd_com", "torque_margin", "roll_window"):
             value = getattr(self, name)
-            if not is_real(value) or not math.isfinite(value) or value <= 0:
-                raise InvalidArgumentError(name, "expected a finite positive number", value)
-        if not is_real(self.torque_margin) or not math.isfinite(self.torque_margin) or self.torque_margin < 0:
-            raise InvalidArgumentError(
-                "torque_margin", "expected a finite number ≥ 0 (N m)", self.torque_margin
-            )
+            if not is_real(value) or not math.isfinite(value) or value < 0:
+                raise InvalidArgumentError(name, "expected a finite number ≥ 0", value)
 
 
 #: phase → the coordinates whose rates the floor holds at zero (q1 tip x, q2 tip height, q3 foot angle)
@@ -88,13 +80,12 @@ _HELD_RATES = {
 
 
 def contact_consistent(phase: Phase, v: np.ndarray) -> np.ndarray:
-    """The velocity estimate (6,) with the rates the contact holds set to zero (a copy if any is changed).
+    """The velocity estimate (6,) with the rates the contact holds set to zero (a copy if any changes).
 
     A differenced, filtered encoder rate lags an impact: at the heel strike it still reads the foot turning
-    at ~10 rad/s, and a flat-foot law fed with it asks the ankle for its whole torque and lifts the heel.
-    The contact itself tells the true value of those rates.
+    at ~10 rad/s; the contact itself tells the true value of those rates.
     """
-    held = _HELD_RATES.get(phase)
+    held = _HELD_RATES.get(Phase(phase))
     if not held or not any(v[i] for i in held):
         return v
     v = v.copy()
@@ -102,19 +93,10 @@ def contact_consistent(phase: Phase, v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _plastic_impact(model, data, q: np.ndarray, v: np.ndarray, held) -> np.ndarray:
-    """v⁺ (6,) of a plastic impact that stops the coordinates ``held``: the M-metric projection of ``v``.
-
-    v⁺ = v − M⁻¹ Jᵀ (J M⁻¹ Jᵀ)⁻¹ J v,   J = the rows of the held coordinates (so J M⁻¹ Jᵀ = M⁻¹[held, held])
-    """
-    minv = pin.computeMinverse(model, data, q)
-    minv = np.triu(minv) + np.triu(minv, 1).T
-    idx = list(held)
-    return v - minv[:, idx] @ np.linalg.solve(minv[np.ix_(idx, idx)], v[idx])
-
-
 class RobustJumpController(JumpController):
-    """The jump controller with the robust push-off of the module docstring (same arguments, plus ``robust``).
+    """The jump controller of the module docstring (:class:`JumpController`'s arguments, and ``robust``).
+
+    ``landing`` defaults to :data:`ROBUST_LANDING`.
 
     Attributes:
         envelope_cuts: how many push-off commands had their upward push reduced to fit the envelope.
@@ -129,50 +111,16 @@ class RobustJumpController(JumpController):
         robust: RobustSettings | None = None,
     ) -> None:
         self.robust = robust or RobustSettings()
-        if landing is None:  # the landing counts on the same share of friction as the push-off
-            landing = LandingSettings(
-                friction_share=self.robust.friction_share,
-                stand_knee=self.robust.stand_knee,
-                zmp_margin=self.robust.zmp_margin,
-                zmp_hard_margin=self.robust.zmp_hard_margin,
-                kp_stand=self.robust.kp_stand,
-                kd_stand=self.robust.kd_stand,
-            )
-        self._model = robot.air.model
-        self._data = robot.air.model.createData()
-        super().__init__(robot, plan, gains=gains, landing=landing)
+        super().__init__(robot, plan, gains=gains, landing=landing or ROBUST_LANDING)
         self.envelope_cuts = 0
 
     def reset(self, t0: float = 0.0, phase: Phase = Phase.GROUND, q0=None, v0=None) -> None:
         """Start a new episode (see :meth:`JumpController.reset`)."""
         super().reset(t0, phase, q0, v0)
         self.envelope_cuts = 0
-        self._phase = None
-        self._impact_time = 0.0
-        self._impact_jump = None
-
 
     def __call__(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Motor torques (3,) N m, as :meth:`JumpController.__call__`, from impact-aware velocities."""
-        phase = Phase(phase)
-        held = _HELD_RATES.get(phase, ())
-        if (
-            phase is not self._phase
-            and self._phase is not None
-            and set(held) - set(_HELD_RATES.get(self._phase, ()))
-        ):
-            # a contact was made: the estimate still reads the rates before the impact; add the jump the
-            # model's plastic impact predicts, fading as the estimator catches up
-            before = contact_consistent(self._phase, v)
-            after = _plastic_impact(self._model, self._data, q, before, held)
-            self._impact_time, self._impact_jump = t, after - before
-        self._phase = phase
-        if self._impact_jump is not None and self.robust.estimator_time_constant > 0:
-            fade = math.exp(-max(t - self._impact_time, 0.0) / self.robust.estimator_time_constant)
-            if fade < 1e-3:
-                self._impact_jump = None
-            else:
-                v = v + fade * self._impact_jump
+        """Motor torques (3,) N m, as :meth:`JumpController.__call__`, from contact-consistent velocities."""
         return super().__call__(t, phase, q, contact_consistent(phase, v))
 
     def _landing(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:

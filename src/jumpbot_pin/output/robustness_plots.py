@@ -61,7 +61,8 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
                 ax.hist(x, bins=30, alpha=0.55, color=_COLOURS.get(name), label=f"{name} (n={x.size})")
         ax.set_xlabel(label)
         ax.set_ylabel("trials")
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
     fig.suptitle("Monte Carlo outcomes")
     fig.tight_layout()
     path = out / "histograms.png"
@@ -97,7 +98,8 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
             ax.set_ylabel("success, %")
             ax.set_ylim(0, 102)
             ax.grid(alpha=0.3)
-            ax.legend(fontsize=8)
+            if ax.get_legend_handles_labels()[0]:
+                ax.legend(fontsize=8)
         for ax in list(axes.flat)[len(shown) :]:
             ax.axis("off")
         fig.suptitle("Success rate against the perturbation's figures (trials binned by quantile)")

@@ -139,10 +139,14 @@ def run_study(
     buffer: list[dict] = []
     last_flush = time.monotonic()
     bar = None
-    if progress:
-        from tqdm import tqdm
 
-        bar = tqdm(total=len(ids), initial=len(ids) - len(todo), unit="trial", file=sys.stderr, leave=False)
+    def open_bar() -> None:  # once the trials can run (not before a cluster has answered)
+        nonlocal bar
+        if progress:
+            from tqdm import tqdm
+
+            done = len(ids) - len(todo)
+            bar = tqdm(total=len(ids), initial=done, unit="trial", file=sys.stderr, leave=False)
 
     def take(row: dict) -> None:
         nonlocal last_flush
@@ -157,10 +161,11 @@ def run_study(
     used = 0
     try:
         if todo and workers == 0 and scheduler is None:
+            open_bar()
             for i in todo:
                 take(task(spec, i))
         elif todo:
-            used = _run_on_dask(task, spec, todo, take, workers, scheduler)
+            used = _run_on_dask(task, spec, todo, take, workers, scheduler, open_bar)
     finally:
         write_part(out, buffer)
         if bar is not None:
@@ -170,7 +175,7 @@ def run_study(
     return StudyRun(rows=rows, ran=len(todo), wall_time=time.perf_counter() - start, workers=used)
 
 
-def _run_on_dask(task, spec, todo, take, workers, scheduler) -> int:
+def _run_on_dask(task, spec, todo, take, workers, scheduler, started) -> int:
     distributed = _distributed()
     cluster = None
     try:
@@ -188,6 +193,7 @@ def _run_on_dask(task, spec, todo, take, workers, scheduler) -> int:
         raise StudyError(f"no Dask cluster at {scheduler or 'a LocalCluster'} ({exc})", 0) from None
     try:
         used = len(client.scheduler_info(n_workers=-1)["workers"])
+        started()
         tag = hashlib.sha256(json.dumps([_task_name(task), spec], sort_keys=True).encode()).hexdigest()[:12]
         keys = [f"trial-{tag}-{i}" for i in todo]  # unique to this study: a cluster never mixes two studies
         futures = client.map(task, [spec] * len(todo), todo, key=keys, pure=False)

@@ -64,6 +64,7 @@ def study_summary(rows: list[dict]) -> dict:
         "height_error_m": _stats(r["height_error_m"] for r in rows),
         "peak_current_A": _stats(r["peak_current_A"] for r in rows),
         "zmp_margin_m": _stats(r["zmp_margin_m"] for r in rows if r["success"]),
+        "com_drift_x_m": _stats(r["com_drift_x_m"] for r in rows),
         "torque_limit_hits": _stats(
             float(r["torque_limit_hits"]) for r in rows if r["torque_limit_hits"] >= 0
         ),

@@ -154,6 +154,7 @@ OUTCOME_COLUMNS = (
     "peak_current_A",
     "peak_torque_Nm",
     "zmp_margin_m",
+    "com_drift_x_m",
     "torque_limit_hits",
     "liftoff_time_s",
     "touchdown_time_s",
@@ -190,6 +191,7 @@ def _outcome(outcome: JumpOutcome | None, height: float, error: str) -> dict:
         "peak_current_A": float(max(currents)) if currents else nan,
         "peak_torque_Nm": float(max(s["peak_torque_Nm"].values())),
         "zmp_margin_m": number(s.get("zmp_margin_m")),
+        "com_drift_x_m": number(s.get("com_drift_x_m")),
         "torque_limit_hits": int(s["torque_limit_hits"]),
         "liftoff_time_s": number(s.get("liftoff_time_s")),
         "touchdown_time_s": number(s.get("touchdown_time_s")),
@@ -203,8 +205,9 @@ def run_trial(spec: dict, sample_id: int) -> dict:
     The row: ``sample_id``, ``seed`` (replays it: ``jumpbot jump --replay SEED``), ``controller``, the
     world's figures (:meth:`World.figures`), the outcome (``success`` = landed and standing, ``landed``,
     ``fell``, ``finish``, ``jump_height_m``, ``height_error_m``, ``peak_current_A``, ``peak_torque_Nm``,
-    ``zmp_margin_m``, ``torque_limit_hits``, lift-off and touchdown times, ``error``: why a simulation
-    failed) and ``wall_time_s`` (not deterministic). A failed simulation is a failed trial, not an error.
+    ``zmp_margin_m``, ``com_drift_x_m`` (the COG's horizontal travel), ``torque_limit_hits``, lift-off
+    and touchdown times, ``error``: why a simulation failed) and ``wall_time_s`` (not deterministic). A
+    failed simulation is a failed trial, not an error.
     """
     trial = TrialSpec.from_dict(spec)
     seed = sample_seed(trial.root_seed, sample_id)
