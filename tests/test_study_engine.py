@@ -160,3 +160,18 @@ def test_bad_engine_options_are_refused(tmp_path):
     with pytest.raises(InvalidArgumentError):
         run_study(lambda spec, i: {}, SPEC, [0], tmp_path, workers=0)
     assert Path(tmp_path).exists()
+
+
+def failing_task(spec: dict, i: int) -> dict:
+    if i == 2:
+        raise ValueError("boom")
+    return {"sample_id": i, "x": float(i)}
+
+
+def test_a_trial_that_raises_stops_the_study_with_the_rows_kept(tmp_path):
+    from jumpbot_pin.robustness.engine import StudyError
+
+    with pytest.raises(StudyError, match="ValueError: boom") as info:
+        run_study(failing_task, {}, range(5), tmp_path, workers=0)
+    assert info.value.done == 2
+    assert [r["sample_id"] for r in read_rows(tmp_path)] == [0, 1]

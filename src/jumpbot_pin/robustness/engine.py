@@ -166,12 +166,18 @@ def run_study(
                 take(task(spec, i))
         elif todo:
             used = _run_on_dask(task, spec, todo, take, workers, scheduler, open_bar)
+    except (StudyError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # a trial raised (a bug, not a failed jump): the rows so far stay on disk
+        write_part(out, buffer)
+        buffer.clear()
+        raise StudyError(f"a trial raised {type(exc).__name__}: {exc}", len(done_ids(out))) from exc
     finally:
         write_part(out, buffer)
         if bar is not None:
             bar.close()
-    rows = read_rows(out)
-    rows = [r for r in rows if r["sample_id"] in set(ids)]
+    wanted = set(ids)
+    rows = [r for r in read_rows(out) if r["sample_id"] in wanted]
     return StudyRun(rows=rows, ran=len(todo), wall_time=time.perf_counter() - start, workers=used)
 
 
