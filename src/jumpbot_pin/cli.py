@@ -259,7 +259,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"jumpbot: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("jumpbot: interrupted; the output folder is as it was", file=sys.stderr)
+        if args.command in ("robustness", "sweep"):
+            print(f"jumpbot: interrupted; the rows so far are in {args.out}: --resume", file=sys.stderr)
+        else:
+            print("jumpbot: interrupted; the output folder is as it was", file=sys.stderr)
         return 130
 
 

@@ -121,13 +121,13 @@ def run_study(
         raise InvalidArgumentError("sample_ids", "expected at least one non-negative id", ids[:3])
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 0):
         raise InvalidArgumentError("workers", "expected a whole number ≥ 0", workers)
-    if scheduler is not None and workers not in (None,):
+    if scheduler is not None and workers is not None:
         raise InvalidArgumentError(
             "workers", "give either a scheduler address or a number of workers", workers
         )
+    description = {"task": _task_name(task), "spec": spec}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    description = {"task": _task_name(task), "spec": spec}
     done = done_ids(out)
     if done and not resume:
         raise InvalidArgumentError(
