@@ -85,14 +85,18 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
                 x, ok = _column(rows, column), np.array([bool(r["success"]) for r in rows])
                 keep = np.isfinite(x)
                 x, ok = x[keep], ok[keep]
-                if x.size < 4:
+                if x.size < 2:
                     continue
-                edges = np.unique(np.quantile(x, np.linspace(0, 1, min(8, x.size // 3) + 1)))
-                if edges.size < 2:
-                    continue
-                index = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
-                centres = [float(np.mean(x[index == k])) for k in range(edges.size - 1) if np.any(index == k)]
-                rates = [float(np.mean(ok[index == k])) for k in range(edges.size - 1) if np.any(index == k)]
+                values = np.unique(x)
+                if values.size <= 8:  # a discrete figure (the delay): one point per value
+                    centres = [float(v) for v in values]
+                    rates = [float(np.mean(ok[x == v])) for v in values]
+                else:
+                    edges = np.unique(np.quantile(x, np.linspace(0, 1, min(8, x.size // 3) + 1)))
+                    index = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, edges.size - 2)
+                    bins = [k for k in range(edges.size - 1) if np.any(index == k)]
+                    centres = [float(np.mean(x[index == k])) for k in bins]
+                    rates = [float(np.mean(ok[index == k])) for k in bins]
                 ax.plot(centres, np.array(rates) * 100, "o-", color=_COLOURS.get(name), label=name)
             ax.set_xlabel(label)
             ax.set_ylabel("success, %")
@@ -102,7 +106,7 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
                 ax.legend(fontsize=8)
         for ax in list(axes.flat)[len(shown) :]:
             ax.axis("off")
-        fig.suptitle("Success rate against the perturbation's figures (trials binned by quantile)")
+        fig.suptitle("Success rate against the perturbation's figures (binned by quantile, or by value)")
         fig.tight_layout()
         path = out / "success_vs_parameter.png"
         fig.savefig(path, dpi=110)
