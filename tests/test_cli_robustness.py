@@ -102,3 +102,19 @@ def test_the_help_names_the_commands(capsys):
     assert main(["--help"]) == 0
     text = capsys.readouterr().out
     assert "robustness" in text and "sweep" in text
+
+
+def test_a_sweep_cell_success_rate_is_its_trials_on_common_seeds():
+    from dataclasses import replace
+
+    from jumpbot_pin.robustness import TrialSpec, run_trial
+    from jumpbot_pin.robustness.sweep import SweepSpec, parse_axis, run_cell
+
+    trial = TrialSpec(controller="paper")
+    sweep = SweepSpec(axes=(parse_axis("gear_ratio=9"),), samples=2, trial=trial)
+    row = run_cell(sweep.to_dict(), 0)
+    design = Design(gear_ratio=9.0)
+    trials = [run_trial(replace(trial, design=design).to_dict(), k) for k in range(2)]
+    assert row["success_rate"] == np.mean([t["success"] for t in trials])
+    assert row["mean_height_m"] == pytest.approx(np.mean([t["jump_height_m"] for t in trials]), abs=1e-15)
+    assert row["largest_height_m"] == largest_feasible_height(design_robot(design), JumpTarget(height=0.40))
