@@ -118,3 +118,10 @@ def test_a_sweep_cell_success_rate_is_its_trials_on_common_seeds():
     assert row["success_rate"] == np.mean([t["success"] for t in trials])
     assert row["mean_height_m"] == pytest.approx(np.mean([t["jump_height_m"] for t in trials]), abs=1e-15)
     assert row["largest_height_m"] == largest_feasible_height(design_robot(design), JumpTarget(height=0.40))
+
+
+def test_the_cli_controller_choices_are_the_library_ones():
+    from jumpbot_pin import cli, cli_robustness
+    from jumpbot_pin.robustness.trial import CONTROLLERS
+
+    assert cli.CONTROLLER_CHOICES == CONTROLLERS == cli_robustness.CONTROLLER_CHOICES
