@@ -9,7 +9,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -158,8 +157,8 @@ def test_bad_engine_options_are_refused(tmp_path):
     with pytest.raises(InvalidArgumentError):
         run_study(run_trial, SPEC, [0], tmp_path, workers=-1)
     with pytest.raises(InvalidArgumentError):
-        run_study(lambda spec, i: {}, SPEC, [0], tmp_path, workers=0)
-    assert Path(tmp_path).exists()
+        run_study(lambda spec, i: {}, SPEC, [0], tmp_path / "lambda", workers=0)
+    assert not (tmp_path / "lambda").exists()  # refused before any folder is made
 
 
 def failing_task(spec: dict, i: int) -> dict:

@@ -177,7 +177,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
         choices=CONTROLLER_CHOICES,
         default="paper",
         help="the jump controller: paper (Eqs. 9-10 on the planned joints, the paper's law) or robust (the "
-        "same law with contact- and impact-aware velocities, the COG's drift corrected through Eq. 6, the "
+        "same law with contact-consistent velocities, the COG's drift corrected through Eq. 6, the "
         "envelope respected, and a landing that copes with a wrong model) (default paper)",
     )
     jump.add_argument(
@@ -186,7 +186,8 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="SEED",
         help="simulate the perturbed robot of a robustness study's trial (its seed, from summary.json): the "
-        "controller keeps the nominal model",
+        "controller keeps the nominal model; the world's control rate and floor friction replace "
+        "--control-rate and --friction",
     )
     jump.add_argument(
         "--perturbation",
@@ -350,7 +351,7 @@ def _jump(args) -> int:
             if args.replay is not None:
                 from .cli_robustness import replay_trial
 
-                robot, outcome = replay_trial(args)
+                robot, outcome = replay_trial(args, _target(args).height)
             else:
                 robot = _load_robot(args)
                 controller_type = JumpController

@@ -288,8 +288,8 @@ def run_sweep(args) -> int:
     return 0
 
 
-def replay_trial(args):
-    """The trial ``--replay SEED`` names: (the plant robot, the outcome); the study's robot and world.
+def replay_trial(args, height: float):
+    """The trial ``--replay SEED`` names, at ``height`` (m): (the plant robot, the outcome).
 
     Raises:
         InvalidArgumentError: an option that would change the study's robot (its motor figures).
@@ -304,7 +304,7 @@ def replay_trial(args):
             )
     spec = TrialSpec(
         perturbation=_perturbation(args.perturbation),
-        height=args.height if args.height is not None else 0.10,
+        height=height,
         controller=args.controller,
         actuators=args.actuator,
         max_wall_time=args.max_wall_time,

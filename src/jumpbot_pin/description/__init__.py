@@ -5,8 +5,7 @@ The data types of a description (``Inertial``, ``JointInfo``) live in :mod:`jump
 
 from .build import build_model, check_built_model
 from .urdf import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
+from .variants import DescriptionChanges, vary_description
 
 __all__ = ["DEFAULT_URDF", "JUMPBOT_LINKS", "RobotDescription", "build_model", "check_built_model"]
 __all__ += ["load_description", "DescriptionChanges", "vary_description"]
-
-from .variants import DescriptionChanges, vary_description  # noqa: E402

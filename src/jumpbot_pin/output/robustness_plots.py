@@ -33,6 +33,13 @@ STUDY_PARAMETERS = (
 _COLOURS = {"paper": "#7f8c8d", "robust": "#2471a3"}
 
 
+def _save(fig, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def _column(rows, name) -> np.ndarray:
     return np.array([float(r[name]) if r.get(name) is not None else np.nan for r in rows], dtype=float)
 
@@ -64,11 +71,7 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
     fig.suptitle("Monte Carlo outcomes")
-    fig.tight_layout()
-    path = out / "histograms.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    written.append(path)
+    written.append(_save(fig, out / "histograms.png"))
 
     shown = [
         (c, lab)
@@ -107,11 +110,7 @@ def save_study_figures(tables: dict[str, list[dict]], out: Path) -> list[Path]:
         for ax in list(axes.flat)[len(shown) :]:
             ax.axis("off")
         fig.suptitle("Success rate against the perturbation's figures (binned by quantile, or by value)")
-        fig.tight_layout()
-        path = out / "success_vs_parameter.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+        written.append(_save(fig, out / "success_vs_parameter.png"))
     return written
 
 
@@ -152,8 +151,4 @@ def save_sweep_figures(sweep, rows: list[dict], out: Path) -> list[Path]:
                         ax.text(i, j, f"{grid[i, j]:.3g}", ha="center", va="center", color="w", fontsize=7)
             fig.colorbar(image, ax=ax, label=label)
         ax.set_title(label)
-    fig.tight_layout()
-    path = Path(out) / "sweep.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return [path]
+    return [_save(fig, Path(out) / "sweep.png")]

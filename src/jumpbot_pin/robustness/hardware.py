@@ -61,13 +61,12 @@ class HardwareLoop:
         """Start a run: the inner controller's reset; the sensors start at the true state, the line empty."""
         self.inner.reset(t0, phase, q0, v0)
         self.commands: list[tuple[float, np.ndarray]] = []
-        self._last_sample: float | None = None
+        self._last_sample = float(t0)
         self._angles: np.ndarray | None = None
         self._velocity: np.ndarray | None = None
         if q0 is not None and v0 is not None:
             self._angles = self._quantize(np.asarray(q0, dtype=float)[2:])
             self._velocity = np.asarray(v0, dtype=float)[2:].copy()
-            self._last_sample = None
 
     def __getattr__(self, name):
         return getattr(self.inner, name)
@@ -82,13 +81,11 @@ class HardwareLoop:
         if self.exact:
             return q, v
         angles = self._quantize(q[2:])
-        new_sample = self._last_sample is None or t >= self._last_sample + 0.5 * self.period
-        if self._angles is None or self._velocity is None:
+        if self._angles is None or self._velocity is None:  # no start state given: the first call's
             self._angles, self._velocity = angles, v[2:].copy()
             self._last_sample = t
-        elif new_sample:
-            dt = t - self._last_sample if self._last_sample is not None else self.period
-            dt = max(dt, 1e-9)
+        elif t >= self._last_sample + 0.5 * self.period:  # a new sample (not a contact switch between two)
+            dt = t - self._last_sample
             if self.cutoff is None:
                 self._velocity = v[2:].copy()
             else:

@@ -23,8 +23,9 @@ from ..errors import InvalidArgumentError, JumpbotError
 from ..planning.feasibility import largest_feasible_height
 from ..planning.target import JumpTarget
 from .design import DESIGN_PARAMETERS, Design, design_robot
-from .perturbation import World, sample_seed
-from .trial import TrialSpec, run_world
+from .perturbation import World
+from .summary import study_summary
+from .trial import TrialSpec, run_trial, run_world
 
 __all__ = ["SweepAxis", "SweepSpec", "grid_values", "parse_axis", "run_cell"]
 
@@ -164,26 +165,12 @@ def run_cell(spec: dict, cell: int) -> dict:
             nominal = run_world(World(), trial).summary
             row["nominal_success"] = bool(nominal["landed"])
             row["nominal_height_m"] = float(nominal["jump_height_m"] or nan)
-            if sweep.samples:
-                outcomes = []
-                for k in range(sweep.samples):
-                    world = trial.perturbation.draw(
-                        sample_seed(trial.root_seed, k), actuators=trial.actuators
-                    )
-                    try:
-                        outcomes.append(run_world(world, trial).summary)
-                    except JumpbotError:
-                        outcomes.append(None)
-                landed = [s is not None and s["landed"] for s in outcomes]
-                row["success_rate"] = float(np.mean(landed))
-                heights = [s["jump_height_m"] for s in outcomes if s is not None and s["jump_height_m"]]
-                row["mean_height_m"] = float(np.mean(heights)) if heights else nan
-                currents = [
-                    max(s["motors"]["peak_current_A"].values())
-                    for s in outcomes
-                    if s is not None and s.get("motors")
-                ]
-                row["peak_current_A"] = float(max(currents)) if currents else nan
+            if sweep.samples:  # the study's trials 0 … K−1 of this design: the same seeds in every cell
+                spec = trial.to_dict()
+                s = study_summary([run_trial(spec, k) for k in range(sweep.samples)])
+                row["success_rate"] = s["success_rate"]
+                row["mean_height_m"] = s["jump_height_m"].get("mean", nan)
+                row["peak_current_A"] = s["peak_current_A"].get("max", nan)
     except JumpbotError as exc:
         row["error"] = f"{type(exc).__name__}: {exc}"[:300]
     return row

@@ -146,7 +146,6 @@ def run_world(world: World, spec: TrialSpec) -> JumpOutcome:
 #: the figures of a trial's outcome, in the table's order (see :func:`run_trial`)
 OUTCOME_COLUMNS = (
     "success",
-    "landed",
     "fell",
     "finish",
     "jump_height_m",
@@ -167,7 +166,6 @@ def _outcome(outcome: JumpOutcome | None, height: float, error: str) -> dict:
     if outcome is None:
         return dict.fromkeys(OUTCOME_COLUMNS, nan) | {
             "success": False,
-            "landed": False,
             "fell": False,
             "finish": "",
             "torque_limit_hits": -1,
@@ -183,7 +181,6 @@ def _outcome(outcome: JumpOutcome | None, height: float, error: str) -> dict:
 
     return {
         "success": bool(s["landed"]),
-        "landed": bool(s["landed"]),
         "fell": bool(s["fell"]),
         "finish": str(s.get("final_phase") or ""),
         "jump_height_m": number(jump),
@@ -203,11 +200,11 @@ def run_trial(spec: dict, sample_id: int) -> dict:
     """Trial ``sample_id`` of the study ``spec`` (a :meth:`TrialSpec.to_dict`): its row.
 
     The row: ``sample_id``, ``seed`` (replays it: ``jumpbot jump --replay SEED``), ``controller``, the
-    world's figures (:meth:`World.figures`), the outcome (``success`` = landed and standing, ``landed``,
-    ``fell``, ``finish``, ``jump_height_m``, ``height_error_m``, ``peak_current_A``, ``peak_torque_Nm``,
-    ``zmp_margin_m``, ``com_drift_x_m`` (the COG's horizontal travel), ``torque_limit_hits``, lift-off
-    and touchdown times, ``error``: why a simulation failed) and ``wall_time_s`` (not deterministic). A
-    failed simulation is a failed trial, not an error.
+    world's figures (:meth:`World.figures`), the outcome (``success`` = landed and standing: the jump's
+    ``landed``; ``fell``, ``finish``, ``jump_height_m``, ``height_error_m``, ``peak_current_A``,
+    ``peak_torque_Nm``, ``zmp_margin_m``, ``com_drift_x_m`` (the COG's horizontal travel),
+    ``torque_limit_hits``, lift-off and touchdown times, ``error``: why a simulation failed) and
+    ``wall_time_s`` (not deterministic). A failed simulation is a failed trial, not an error.
     """
     trial = TrialSpec.from_dict(spec)
     seed = sample_seed(trial.root_seed, sample_id)
