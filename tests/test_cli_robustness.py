@@ -73,6 +73,7 @@ def test_a_two_axis_sweep_writes_its_heat_maps(tmp_path):
         (["robustness", "--perturbation", "missing.toml"], "cannot read"),
         (["jump", "--perturbation", "p.toml"], "--replay"),
         (["jump", "--replay", "5", "--finish", "tiptoe"], "flat"),
+        (["jump", "--replay", "-5"], "seed >= 0"),
         (["robustness", "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "not allowed with"),
     ],
 )

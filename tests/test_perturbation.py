@@ -153,6 +153,13 @@ def test_a_perturbation_file_round_trips(tmp_path):
     toml = tmp_path / "p.toml"
     toml.write_text("[perturbation]\nmass_sigma = 0.05\ndelay = [0, 3]\nencoder_counts = 4096\n")
     assert Perturbation.from_file(toml) == Perturbation(mass_sigma=0.05, delay=(0, 3), encoder_counts=4096)
+    bad = tmp_path / "bad.toml"
+    bad.write_text('mass_sigma = "lots"\n')
+    with pytest.raises(InvalidArgumentError, match="bad.toml: mass_sigma") as info:
+        Perturbation.from_file(bad)
+    assert info.value.argument == "perturbation"
+    with pytest.raises(InvalidArgumentError, match="seed"):
+        Perturbation().draw(-1)
 
 
 @pytest.mark.parametrize(

@@ -44,6 +44,16 @@ def _rate(text: str) -> float | None:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a seed >= 0, got {text}")
+    return value
+
+
 def _non_negative(text: str) -> float:
     try:
         value = float(text)
@@ -182,7 +192,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     jump.add_argument(
         "--replay",
-        type=int,
+        type=_seed,
         default=None,
         metavar="SEED",
         help="simulate the perturbed robot of a robustness study's trial (its seed, from summary.json): the "

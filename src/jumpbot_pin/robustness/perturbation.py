@@ -247,7 +247,12 @@ class Perturbation:
             ) from None
         if "perturbation" in data and isinstance(data["perturbation"], dict):
             data = data["perturbation"]
-        return cls.from_dict(data)
+        try:
+            return cls.from_dict(data)
+        except InvalidArgumentError as exc:  # name the file and its figure, not an option that does not exist
+            raise InvalidArgumentError(
+                "perturbation", f"{path}: {exc.argument}: {exc.problem}", exc.value
+            ) from None
 
     def to_dict(self) -> dict:
         """Plain figures (lists for ranges), the inverse of :meth:`from_dict`."""
@@ -259,6 +264,8 @@ class Perturbation:
 
         ``actuators="ideal"`` leaves out the motor figures (η, supply) that ideal torque sources lack.
         """
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise InvalidArgumentError("seed", "expected a non-negative integer", seed)
         rng = np.random.default_rng(seed)
 
         def normal(sigma: float) -> float:
