@@ -18,6 +18,7 @@ __all__ = [
     "ViewerError",
     "ResultFileError",
     "OptimizerUnavailableError",
+    "CompiledCoreUnavailableError",
     "OptimizationError",
 ]
 
@@ -168,6 +169,18 @@ class OptimizerUnavailableError(JumpbotError):
     def __init__(self, problem: str) -> None:
         self.problem = problem
         super().__init__(problem)
+
+
+class CompiledCoreUnavailableError(JumpbotError):
+    """The compiled core was asked for (``engine="compiled"``) but is not built or does not match Pinocchio.
+
+    Attributes:
+        problem: why (no compiler at install time, another pin version than at build time, …).
+    """
+
+    def __init__(self, problem: str) -> None:
+        self.problem = problem
+        super().__init__(f"the compiled core is not available: {problem} (engine='python' runs without it)")
 
 
 class OptimizationError(JumpbotError):

@@ -123,6 +123,11 @@ class GearedMotors:
             for n, eta, kt, r, u, i_max, b, c in self._joints
         ]
 
+    @property
+    def envelope_figures(self) -> np.ndarray:
+        """(n, 7) per joint (N η k_t, N k_t / η, k_t N / R, U / R, I_max, b, c): what the envelope reads."""
+        return np.array(self._fast, dtype=float)
+
     # -- the envelope ---------------------------------------------------------------------------------
     def _ends(self, j: int, w: float) -> tuple[float, float]:
         """(τ_min, τ_max) of joint j at joint speed w (see the module's equations)."""

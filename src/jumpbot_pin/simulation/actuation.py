@@ -76,6 +76,19 @@ class Actuation:
         Raises:
             SimulationError: the output is not 3 finite real numbers (with the time).
         """
+        raw = self.checked(t, phase, q, v)
+        if self.speed_dependent:
+            self._omega = v[3:].tolist()
+        applied, bound = self._clip(self._raw_list, self._omega)
+        self.within_limits = not bound
+        return raw if not bound else np.array(applied)
+
+    def checked(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The controller's command (3,) at (t, q (6,), v (6,)), checked, kept in ``raw``; not yet limited.
+
+        Raises:
+            SimulationError: the output is not 3 finite real numbers (with the time).
+        """
         out = self.controller(t, phase, q, v)
         if type(out) is np.ndarray and out.dtype == np.float64:
             raw = out.copy()
@@ -93,11 +106,7 @@ class Actuation:
             raise SimulationError(f"the controller returned non-finite torques {raw.tolist()}", t)
         self.raw = raw
         self._raw_list = [a, b, c]
-        if self.speed_dependent:
-            self._omega = v[3:].tolist()
-        applied, bound = self._clip(self._raw_list, self._omega)
-        self.within_limits = not bound
-        return raw if not bound else np.array(applied)
+        return raw
 
     def applied(self, omega: list[float]) -> list[float]:
         """The held command limited to the envelope at joint speeds ω (3 floats, rad/s): the torque (3,)."""
@@ -113,6 +122,24 @@ class Actuation:
     def snapshot(self) -> tuple:
         """The held command, to :meth:`restore` later (the left limit of a row at a switch)."""
         return (self.tau, self.raw, self._raw_list, self._omega, self.within_limits)
+
+    def set_state(self, raw, omega, tau, within: bool, clipping, clipping_any: bool, clips) -> None:
+        """Hold the command of another implementation of this class (the compiled loop's): (3,) each."""
+        self.raw = np.array(raw, dtype=float)
+        self._raw_list = self.raw.tolist()
+        self._omega = np.asarray(omega, dtype=float).tolist()
+        self.within_limits = bool(within)
+        self.clipping = np.array(clipping, dtype=bool)
+        self._clipping_any = bool(clipping_any)
+        self.clips = np.array(clips, dtype=np.int64)
+        self.hold(np.array(tau, dtype=float))
+
+    def state(self) -> tuple:
+        """(raw, ω, τ, within, clipping, clipping_any, clips) of the held command, for :meth:`set_state`."""
+        return (
+            self.raw, self._omega, self.tau, self.within_limits, self.clipping.tolist(),
+            self._clipping_any, self.clips.tolist(),
+        )
 
     def restore(self, snapshot: tuple) -> None:
         """Hold again the command of a :meth:`snapshot`."""

@@ -237,6 +237,10 @@ class PinnedPhase(HybridPhase):
         self.pivot = np.array(pivot, dtype=float)
         self._q[:2] = self.pivot
 
+    def pinned(self) -> tuple[float, float, float]:
+        """(q1, q2, q3) of the pinned foot buffer: the pivot and (flat foot) its angle, m and rad."""
+        return float(self._q[0]), float(self._q[1]), float(self._q[2])
+
     def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """(q, q̇) from coordinate ``first`` on, the tip pinned at (q1, q2)."""
         self.pin_at(q[:2])

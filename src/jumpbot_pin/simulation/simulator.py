@@ -33,12 +33,14 @@ from collections.abc import Callable, Iterable
 import numpy as np
 
 from ..checks import as_vector
+from ..compiled import resolve_engine
 from ..control.protocol import Controller, reset_controller
 from ..dynamics.jumpbot import Jumpbot
 from ..errors import InvalidArgumentError, SimulationError
 from .actuation import Actuation
 from .contact_switch import PhaseSet
 from .events import EndDetails, EventKind
+from .fast_path import SAMPLE_ONSET, STEP_ONSET, FastPath
 from .guards import Guard
 from .location import SAME_TIME, earlier_crossings, locate, refine
 from .log import Log
@@ -79,6 +81,7 @@ class HybridSimulator:
         controller: Controller,
         settings: SimulationSettings,
         progress: Callable[[float, float], object] | None = None,
+        engine: str = "python",
     ) -> None:
         self.robot = robot
         self.controller = controller
@@ -97,6 +100,9 @@ class HybridSimulator:
         self.budget = WorkBudget(settings, self.max_steps)
         self.checkpoint = self.budget.checkpoint  # the budget is checked once self.steps passes it
         self.same_time_events, self.last_event_time = 0, -1.0
+        self.fast = None
+        if engine == "compiled" and self.sampled and EventKind.TORQUE_LIMIT not in self.stop_on:
+            self.fast = FastPath(self, getattr(controller, "compiled_law", None))
 
     # -- the loop ---------------------------------------------------------------------------------
     def run(self, q0: np.ndarray, v0: np.ndarray) -> SimulationResult:
@@ -117,7 +123,19 @@ class HybridSimulator:
                 phase.stepper.rhs(0.0, y)
                 self.account_clips(0.0, y)
             y = self.enter(0.0, phase, y)  # (it follows itself: its latches are all clear)
+            fast = self.fast
             while True:
+                kind = None if fast is None else fast.kind_of(self.phase)
+                if kind is not None:  # the compiled loop, back at this loop's top (see fast_path.py)
+                    t_return = next_progress if self.progress is not None else math.inf
+                    status, t, y, h, n_samples = fast.run(kind, t, y, h, n_samples, t_return)
+                    next_sample = n_samples / self.rate
+                    if status == STEP_ONSET:
+                        t, y = self.event_in_step(*fast.onset_step())
+                        continue
+                    if status == SAMPLE_ONSET:
+                        q, v = self.phase.air_state(y)
+                        y = self.after_command(t, y, q, v, fast.before_sample())
                 if t >= next_sample:
                     y = self.sample(t, y, n_samples)
                     n_samples += 1
@@ -152,6 +170,14 @@ class HybridSimulator:
         before = actuation.snapshot()
         if n > 0:
             actuation.update(t, phase.phase, q, v)
+        return self.after_command(t, y, q, v, before)
+
+    def after_command(self, t: float, y: np.ndarray, q: np.ndarray, v: np.ndarray, before: tuple) -> np.ndarray:
+        """The rest of a sample once its command is held: torque-dependent guards, the row, clip counts.
+
+        ``before``: the actuation's snapshot of the command held before this sample.
+        """
+        phase, actuation = self.phase, self.actuation
         self.k1 = None
         if phase.sample_checks:
             k1 = phase.stepper.rhs(t, y)
@@ -335,6 +361,7 @@ def simulate(
     atol: float = 1e-11,
     progress: Callable[[float, float], object] | None = None,
     max_wall_time: float | None = None,
+    engine: str | None = None,
 ) -> SimulationResult:
     """Simulate the jumping robot through ground and air phases (paper, Section 3.1.2).
 
@@ -364,6 +391,10 @@ def simulate(
         progress: optional ``progress(t, t_final)``, called about every 1 % of the run and at the end.
         max_wall_time: the longest the call may take, s of wall-clock time, or None (no limit); checked
             every few integration steps (a controller call that never returns is not interrupted).
+        engine: "auto" (default, None: ``$JUMPBOT_ENGINE`` or "auto"), "compiled" or "python"
+            (:mod:`jumpbot_pin.compiled`): with a sampled controller the air, tip-hinge and flat-foot phases
+            run in the compiled loop, the rest (events, impacts, other contact phases) in Python; a Python
+            controller is called back at every sample.
 
     Returns:
         :class:`~jumpbot_pin.simulation.result.SimulationResult`; its ``settings`` are
@@ -377,6 +408,7 @@ def simulate(
             off the floor or with a moving tip, joints outside their limits), a controller output that is
             not 3 finite numbers (with the time), an integration failure, or ``max_wall_time`` exceeded
             (with the simulated time reached).
+        CompiledCoreUnavailableError: ``engine="compiled"`` without the compiled core.
     """
     if not isinstance(robot, Jumpbot):
         raise InvalidArgumentError("robot", "expected a Jumpbot (jumpbot_pin.load())", robot)
@@ -397,4 +429,5 @@ def simulate(
     if progress is not None and not callable(progress):
         raise InvalidArgumentError("progress", "expected a callable progress(t, t_final) or None", progress)
     check_start(robot, settings.phase, q0, v0)
-    return HybridSimulator(robot, controller, settings, progress).run(q0, v0)
+    engine = resolve_engine(engine)
+    return HybridSimulator(robot, controller, settings, progress, engine).run(q0, v0)
