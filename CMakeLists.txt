@@ -5,6 +5,9 @@
 cmake_minimum_required(VERSION 3.18)
 project(jumpbot_pin LANGUAGES NONE)
 
+# the shipped robot description, inside the package of a wheel (description/urdf.py finds it there)
+install(FILES robot/jumpbot.urdf DESTINATION jumpbot_pin/description)
+
 include(CheckLanguage)
 check_language(CXX)
 if(NOT CMAKE_CXX_COMPILER)
@@ -20,9 +23,6 @@ endif()
 
 find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
 # the pin wheel's C++ package lives under its cmeel prefix; the same pin must be used at run time
-execute_process(
-  COMMAND "${Python_EXECUTABLE}" -c "import cmeel, os; print(cmeel.__path__[0])"
-  OUTPUT_QUIET ERROR_QUIET)
 execute_process(
   COMMAND "${Python_EXECUTABLE}" -m cmeel cmake
   OUTPUT_VARIABLE CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)

@@ -1,4 +1,5 @@
-# Two commands do all set-up on a fresh machine (only Python >= 3.11 with pip and venv needed):
+# Two commands do all set-up on a fresh machine (Python >= 3.11 with pip and venv; a C++17 compiler builds
+# the compiled core, CMake comes from PyPI if missing; without a compiler the Python path is installed):
 #   make jump   -> simulate the default vertical jump, outputs in out/jump/
 #   make test   -> run the whole test suite
 PYTHON ?= python3
@@ -8,7 +9,7 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: jump test bench lint clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml CMakeLists.txt $(wildcard cpp/*.cpp cpp/*.hpp)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"

@@ -18,7 +18,16 @@ from pathlib import Path
 from . import environment
 
 #: benchmark modules, in the order they run
-BENCHMARKS = ("fig3", "growth", "api_calls", "simulation_speed", "control_loop", "optimizer", "robustness")
+BENCHMARKS = (
+    "fig3",
+    "growth",
+    "api_calls",
+    "simulation_speed",
+    "control_loop",
+    "compiled_core",
+    "optimizer",
+    "robustness",
+)
 
 
 def get_argument_parser() -> argparse.ArgumentParser:

@@ -96,8 +96,10 @@ struct Plant {
 
   // floor forces (tip fx, fz, heel fx, fz) at phase state y moving with dy
   void contact_forces(int kind, const double* y, const double* dy, double* out);
-  // the phase's guard vector at (y, dy) (dy may be null when no guard reads forces)
-  void guard_values(int kind, const double* y, const double* dy, double* out);
+  // the phase's guard vector at (y, dy) (dy may be null when no guard reads forces); only the entries of
+  // the torque-dependent families if asked; the floor forces (4) into ``forces`` if given
+  void guard_values(int kind, const double* y, const double* dy, double* out, bool torque_dependent_only = false,
+                    double* forces = nullptr);
 };
 
 // Dormand–Prince 5(4) on a phase of the plant (numerics/integrators.py)
@@ -162,7 +164,7 @@ struct FastLoop {
   std::vector<int> onsets;
 
   int run();
-  void sample_row(const Vec6& q, const Vec6& v, const double* dy);
+  void sample_row(const Vec6& q, const Vec6& v, const double* dy, const double* forces = nullptr);
   void account_clips();
 };
 

@@ -7,7 +7,16 @@
 #include <nanobind/stl/vector.h>
 #include <nanobind/stl/tuple.h>
 
+#include <chrono>
+#include <limits>
+
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/center-of-mass.hpp>
+#include <pinocchio/algorithm/centroidal.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/energy.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
 
 namespace nb = nanobind;
 using namespace jumpbot;
@@ -142,6 +151,40 @@ NB_MODULE(_core, m) {
                                                     k.data(), y1.data(), tmp.data());
              return nb::make_tuple(array(y1.data(), ny), err, array2(k.data(), 7, ny));
            })
+      .def("derived",
+           [](Plant& p, In2 q, In2 v, In2 contact, std::vector<int> on_floor, double mass, double g0) {
+             // simulation/log.py derived_quantities: COG, its velocity p / M, the ZMP, the energy (rotors too)
+             const size_t n = q.shape(0);
+             if (v.shape(0) != n || contact.shape(0) != n || on_floor.size() != n || q.shape(1) != 6 ||
+                 v.shape(1) != 6 || contact.shape(1) != 4)
+               throw nb::value_error("derived: inconsistent shapes");
+             std::vector<double> com(2 * n), vcom(2 * n), zmp(n), energy(n);
+             const Vec armature = p.air.armature;
+             for (size_t i = 0; i < n; ++i) {
+               Eigen::Map<const Vec> qi(q.data() + 6 * i, 6), vi(v.data() + 6 * i, 6);
+               const double* f = contact.data() + 4 * i;
+               pinocchio::computeCentroidalMomentum(p.air, p.air_data, qi, vi);
+               const Vec3 c = p.air_data.com[0];
+               const Vec3 lin = p.air_data.hg.linear();
+               const double load = f[1] + f[3];
+               zmp[i] = std::numeric_limits<double>::quiet_NaN();
+               if (on_floor[i] && load > 0.0) {
+                 double hx, hz;
+                 p.floor.heel_offset(qi[2], hx, hz);
+                 zmp[i] = (qi[0] * f[1] + (qi[0] + hx) * f[3]) / load;
+               }
+               com[2 * i] = c[0];
+               com[2 * i + 1] = c[2];
+               vcom[2 * i] = lin[0] / mass;
+               vcom[2 * i + 1] = lin[2] / mass;
+               double rotors = 0.0;
+               for (int j = 0; j < 6; ++j) rotors += armature[j] * (vi[j] * vi[j]);
+               energy[i] = pinocchio::computeKineticEnergy(p.air, p.air_data, qi, vi) + 0.5 * rotors +
+                           mass * g0 * c[2];
+             }
+             return nb::make_tuple(array2(com.data(), n, 2), array2(vcom.data(), n, 2), array(zmp.data(), n),
+                                   array(energy.data(), n));
+           })
       .def("aba_air",
            [](Plant& p, In q, In v, In tau) {
              Eigen::Map<const Vec> qq(q.data(), 6), vv(v.data(), 6), tt(tau.data(), 6);
@@ -246,6 +289,57 @@ NB_MODULE(_core, m) {
             law.has_last_a2c = true;
           },
           nb::arg("value").none())
+      .def("time_torque",
+           [](JumpLaw& law, double t, int kind, In q, In v, int calls) {
+             // ns per compiled law call at (t, q, v), best of 5 rounds (the benchmark of the controller step)
+             const Vec6 qq = Eigen::Map<const Vec>(q.data(), 6), vv = Eigen::Map<const Vec>(v.data(), 6);
+             double out[3], best = 1e300, sink = 0.0;
+             for (int round = 0; round < 5; ++round) {
+               const auto t0 = std::chrono::steady_clock::now();
+               for (int i = 0; i < calls; ++i) {
+                 law.torque(t, kind, qq, vv, out);
+                 sink += out[0];
+               }
+               const auto t1 = std::chrono::steady_clock::now();
+               best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count() / calls);
+             }
+             return nb::make_tuple(best, sink);
+           })
+      .def("time_pinocchio_calls",
+           [](JumpLaw& law, int kind, In q, In v, int calls) {
+             // ns for the Pinocchio calls alone that one law call makes in this mode (same models, data)
+             const Vec6 qq = Eigen::Map<const Vec>(q.data(), 6), vv = Eigen::Map<const Vec>(v.data(), 6);
+             const Eigen::Vector4d qg = qq.tail(4), vg = vv.tail(4), zero4 = Eigen::Vector4d::Zero();
+             const Vec6 zero6 = Vec6::Zero();
+             double best = 1e300, sink = 0.0;
+             for (int round = 0; round < 5; ++round) {
+               const auto t0 = std::chrono::steady_clock::now();
+               for (int i = 0; i < calls; ++i) {
+                 if (kind == AIR) {
+                   pinocchio::crba(law.air, law.air_data, qq);
+                   sink += pinocchio::rnea(law.air, law.air_data, qq, vv, zero6)[0];
+                 } else if (!law.flown) {
+                   pinocchio::crba(law.ground, law.ground_data, qg);
+                   sink += pinocchio::rnea(law.ground, law.ground_data, qg, vg, zero4)[0];
+                 } else if (kind == GROUND) {
+                   pinocchio::centerOfMass(law.ground, law.task_data, qg, vg, false);
+                   pinocchio::crba(law.ground, law.task_data, qg);
+                   sink += pinocchio::nonLinearEffects(law.ground, law.task_data, qg, vg)[0];
+                   sink += pinocchio::jacobianCenterOfMass(law.ground, law.task_data, qg, false)(0, 0);
+                   pinocchio::centerOfMass(law.ground, law.task_data, qg, vg, zero4, false);
+                 } else {
+                   pinocchio::centerOfMass(law.air, law.flat_data, qq, vv, false);
+                   sink += pinocchio::jacobianCenterOfMass(law.air, law.flat_data, qq, false)(0, 0);
+                   pinocchio::centerOfMass(law.air, law.flat_data, qq, vv, zero6, false);
+                   pinocchio::computeCentroidalMomentumTimeVariation(law.air, law.flat_data, qq, vv, zero6);
+                   sink += pinocchio::rnea(law.air, law.flat_data, qq, vv, zero6)[0];
+                 }
+               }
+               const auto t1 = std::chrono::steady_clock::now();
+               best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count() / calls);
+             }
+             return nb::make_tuple(best, sink);
+           })
       .def("ready", &JumpLaw::ready)
       .def("torque", [](JumpLaw& law, double t, int kind, In q, In v) -> nb::object {
         need(q, 6, "q");

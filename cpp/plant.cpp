@@ -157,15 +157,18 @@ void Plant::contact_forces(int kind, const double* y, const double* dy, double* 
   out[3] = heel_z;
 }
 
-void Plant::guard_values(int kind, const double* y, const double* dy, double* out) {
+void Plant::guard_values(int kind, const double* y, const double* dy, double* out, bool torque_dependent_only,
+                         double* forces) {
   PhaseDynamics& p = phases[kind];
   const Vec6 q = p.air_q(y);
-  double force[4] = {0, 0, 0, 0};
+  double local[4] = {0, 0, 0, 0};
+  double* force = forces ? forces : local;
   if (p.reads_forces) contact_forces(kind, y, dy, force);
   bool kinematics = false;
   const double mu = floor.mu, eps = floor.eps;
   const size_t m = p.kinds.size();
   for (size_t j = 0; j < m; ++j) {
+    if (torque_dependent_only && !p.force[j]) continue;
     double value = 0.0;
     switch (p.kinds[j]) {
       case FRAME_Z:

@@ -11,13 +11,16 @@
 
 namespace jumpbot {
 
-void FastLoop::sample_row(const Vec6& q, const Vec6& v, const double* dy) {
+void FastLoop::sample_row(const Vec6& q, const Vec6& v, const double* dy, const double* forces) {
   row_t.push_back(t);
   for (int i = 0; i < 6; ++i) row_q.push_back(q[i]);
   for (int i = 0; i < 6; ++i) row_v.push_back(v[i]);
   for (int j = 0; j < 3; ++j) row_tau.push_back(held.tau[j]);
   double f[4];
-  plant->contact_forces(kind, y.data(), dy, f);
+  if (forces)
+    for (int i = 0; i < 4; ++i) f[i] = forces[i];
+  else
+    plant->contact_forces(kind, y.data(), dy, f);
   for (int i = 0; i < 4; ++i) row_contact.push_back(f[i]);
 }
 
@@ -60,7 +63,7 @@ int FastLoop::run() {
   std::vector<double> values(m), k(7 * ny), ytmp(ny);
   Vec y1(ny), dy(ny);
   Vec6 q, v;
-  double out[3];
+  double out[3], forces[4];
   for (;;) {
     double next_sample = double(n) / rate;
     if (t >= next_sample) {
@@ -85,7 +88,7 @@ int FastLoop::run() {
       if (phase.reads_forces) {
         k1.resize(ny);
         phase.rhs(y.data(), held.raw, P.envelope, held.tau, k1.data());
-        P.guard_values(kind, y.data(), k1.data(), values.data());
+        P.guard_values(kind, y.data(), k1.data(), values.data(), true, forces);
         onsets.clear();
         for (size_t j = 0; j < m; ++j)
           if (phase.force[j] && values[j] <= 0.0 && !active[j]) onsets.push_back(int(j));
@@ -96,7 +99,7 @@ int FastLoop::run() {
         has_k1 = true;
       }
       if (has_k1) {
-        sample_row(q, v, k1.data());
+        sample_row(q, v, k1.data(), forces);
       } else {
         if (phase.kind != AIR) phase.rhs(y.data(), held.raw, P.envelope, held.tau, dy.data());
         sample_row(q, v, dy.data());

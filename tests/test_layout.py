@@ -26,6 +26,7 @@ LAYERS = {
     "planning": 4,
     "optimization": 5,
     "control": 6,
+    "compiled": 6.5,
     "simulation": 7,
     "jump": 8,
     "robustness": 9,

@@ -12,11 +12,15 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 from pathlib import Path
 
 from .errors import InfeasibleJumpError, InvalidArgumentError, JumpbotError
+
+#: ``--engine`` (the names of jumpbot_pin.compiled.ENGINES; kept here so ``--help`` needs no Pinocchio)
+ENGINE_CHOICES = ("auto", "compiled", "python")
 
 __all__ = ["get_argument_parser", "main"]
 
@@ -205,6 +209,14 @@ def get_argument_parser() -> argparse.ArgumentParser:
         default=None,
         help="with --replay: the study's perturbation file (default: the realistic set)",
     )
+    jump.add_argument(
+        "--engine",
+        choices=ENGINE_CHOICES,
+        default="auto",
+        help="compiled: the simulator's loop and the jump law in C++ (the compiled core); python: the "
+        "reference implementation; auto: compiled when built, else python (default auto; the same jump to "
+        "1e-9)",
+    )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
@@ -357,6 +369,10 @@ def _jump(args) -> int:
             raise InvalidArgumentError("perturbation", "applies with --replay SEED only", 1)
         bar, update = _progress_bar(args.progress, args.t_final)
         start = time.perf_counter()
+        engine_before = os.environ.get("JUMPBOT_ENGINE")
+        from .compiled import resolve_engine
+
+        os.environ["JUMPBOT_ENGINE"] = resolve_engine(args.engine)  # (the replay's trial reads it too)
         try:
             if args.replay is not None:
                 from .cli_robustness import replay_trial
@@ -382,6 +398,10 @@ def _jump(args) -> int:
                     controller_type=controller_type,
                 )
         finally:
+            if engine_before is None:
+                del os.environ["JUMPBOT_ENGINE"]
+            else:
+                os.environ["JUMPBOT_ENGINE"] = engine_before
             if bar is not None:
                 bar.close()
         written = _write_outputs(args, robot, outcome, folder, start)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from ..compiled import resolve_engine
+from ..compiled.jump_law import CompiledJumpController
 from ..control.computed_torque import TrackingGains
 from ..control.jump_controller import JumpController, LandingSettings
 from ..dynamics.jumpbot import Jumpbot, Phase
@@ -55,6 +57,7 @@ def run_jump(
     interface=None,
     controller_type=JumpController,
     plan: PushOffPlan | None = None,
+    engine: str | None = None,
 ) -> JumpOutcome:
     """Plan and simulate a vertical jump from the crouch at rest, and summarise it.
 
@@ -67,14 +70,23 @@ def run_jump(
     the jump controller's class (:class:`JumpController`, the paper's law, or a subclass with the same
     arguments). ``plan``: the push-off planned before for ``robot`` and ``target`` (not planned again).
 
+    ``engine`` ("auto", "compiled", "python"; see :mod:`jumpbot_pin.compiled`): on the compiled engine the
+    paper's :class:`JumpController` is its compiled twin
+    (:class:`~jumpbot_pin.compiled.jump_law.CompiledJumpController`) and the simulator's loop runs in C++;
+    other controllers (and ``interface``) are called back from it.
+
     Raises:
         InfeasibleJumpError: the push-off needs more torque than the motors give (checked before simulating).
         JumpPlanningError: the push-off breaks another constraint.
         SimulationError: the simulation failed or took longer than ``max_wall_time``.
+        CompiledCoreUnavailableError: ``engine="compiled"`` without the compiled core.
     """
     target = target or JumpTarget()
     plan = plan_push_off(robot, target) if plan is None else plan
     plant = robot if plant is None else plant
+    engine = resolve_engine(engine)
+    if engine == "compiled" and controller_type is JumpController:
+        controller_type = CompiledJumpController
     controller = controller_type(robot, plan, gains=gains, landing=landing)
     q0, v0 = controller.initial_state
     if interface is not None:
@@ -91,6 +103,7 @@ def run_jump(
         friction_coefficient=friction_coefficient,
         progress=progress,
         max_wall_time=max_wall_time,
+        engine=engine,
     )
     wall = time.perf_counter() - start
     metrics = summarize(plant, plan, result, wall_time=wall, friction_coefficient=friction_coefficient)

@@ -171,6 +171,22 @@ class FastPath:
         self.sim.phase.stepper.k[:] = stages
         return t0, y0, hs, k1, t1, y1, list(self.loop.onsets)
 
+    def derived_quantities(self, robot, phase, q, v, contact, check=None) -> dict[str, np.ndarray]:
+        """:func:`~.log.derived_quantities` in C++ (the same formulas; ``check`` called once first)."""
+        if check is not None:
+            check()
+        on_floor = (np.asarray(phase) != Phase.AIR.value).astype(int).tolist()
+        com, com_velocity, zmp, energy = self.plant.derived(
+            np.ascontiguousarray(q, dtype=float),
+            np.ascontiguousarray(v, dtype=float),
+            np.ascontiguousarray(contact, dtype=float),
+            on_floor,
+            float(robot.mass),
+            float(robot.gravity),
+        )
+        grf = contact[:, :2] + contact[:, 2:]
+        return {"grf": grf, "com": com, "com_velocity": com_velocity, "zmp": zmp, "energy": energy}
+
     def _drain(self, phase: Phase) -> None:
         log = self.sim.log
         t, q, v, tau, contact = self.loop.drain_rows()

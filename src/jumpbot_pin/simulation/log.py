@@ -70,12 +70,17 @@ class Log:
         return bool(self.t) and self.t[-1] == t and self.phase[-1] == phase
 
     def result(
-        self, robot: Jumpbot, settings: dict, check: Callable[[], object] | None = None
+        self,
+        robot: Jumpbot,
+        settings: dict,
+        check: Callable[[], object] | None = None,
+        derive: Callable[..., dict[str, np.ndarray]] | None = None,
     ) -> SimulationResult:
         """The :class:`SimulationResult` of the rows and events, with the derived quantities.
 
         ``check`` (optional) is called every :data:`CHECK_EVERY_ROWS` rows of the derived quantities (the
-        wall-clock limit raises from it).
+        wall-clock limit raises from it). ``derive``: another implementation of :func:`derived_quantities`
+        (the compiled one), same arguments and result.
         """
         n = len(self.t)
         q = np.array(self.q).reshape(n, 6)
@@ -93,7 +98,7 @@ class Log:
             torque_clips=self.actuation.clips.copy(),
             settings=settings,
             heel_force=contact[:, 2:],
-            **derived_quantities(robot, phase, q, v, contact, check),
+            **(derive or derived_quantities)(robot, phase, q, v, contact, check),
         )
 
 

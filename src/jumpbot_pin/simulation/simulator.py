@@ -34,6 +34,7 @@ import numpy as np
 
 from ..checks import as_vector
 from ..compiled import resolve_engine
+from ..compiled.jump_law import CompiledJumpController
 from ..control.protocol import Controller, reset_controller
 from ..dynamics.jumpbot import Jumpbot
 from ..errors import InvalidArgumentError, SimulationError
@@ -102,7 +103,9 @@ class HybridSimulator:
         self.same_time_events, self.last_event_time = 0, -1.0
         self.fast = None
         if engine == "compiled" and self.sampled and EventKind.TORQUE_LIMIT not in self.stop_on:
-            self.fast = FastPath(self, getattr(controller, "compiled_law", None))
+            # (the compiled jump law is called directly only when it is the controller itself, not wrapped)
+            law = controller.compiled_law if isinstance(controller, CompiledJumpController) else None
+            self.fast = FastPath(self, law)
 
     # -- the loop ---------------------------------------------------------------------------------
     def run(self, q0: np.ndarray, v0: np.ndarray) -> SimulationResult:
@@ -155,7 +158,8 @@ class HybridSimulator:
         if self.progress is not None:
             self.progress(t, t_final)
         check = None if self.settings.max_wall_time is None else lambda: self.budget.check_wall_time(t)
-        return self.log.result(self.robot, self.settings.to_json(q0, v0), check=check)
+        derive = None if self.fast is None else self.fast.derived_quantities
+        return self.log.result(self.robot, self.settings.to_json(q0, v0), check=check, derive=derive)
 
     def sample(self, t: float, y: np.ndarray, n: int) -> np.ndarray:
         """A control sample (or log time): new held torque, a row, clip counts, torque-dependent guards."""

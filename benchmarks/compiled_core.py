@@ -1,0 +1,190 @@
+"""The compiled core beside the Python path and the bare loops, measured side by side in one run.
+
+    .venv/bin/python -m benchmarks.compiled_core [--quick] [--samples N]
+
+1. The default jump's simulation (``simulate`` of the 0.10 m jump, RE 40, 2 s at 1 kHz, with its log and
+   derived quantities): the Python engine; the compiled loop calling the Python jump controller back; the
+   compiled loop with the compiled jump law; beside the bare Python loop of ``pin.aba`` + classical RK4 at
+   1 ms over the same 2 s (the 6-DOF air model, zero torque, no events, no log) and the same bare loop in
+   C++. Best of N, interleaved. Targets: compiled ≤ 0.5× the bare Python loop, ≥ 12× faster than Python.
+2. A Monte Carlo batch: ``run_trial`` of N realistic perturbed robots (the robust controller behind the
+   hardware loop, in process), Python engine vs compiled; the same rows to 1e-7.
+3. The controller step: one compiled jump-law call in each mode (states of a default jump) beside the
+   Pinocchio calls it makes, timed alone in C++ on the same models and data. Target: ≤ 1.5×.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+import jumpbot_pin
+from jumpbot_pin import compiled
+from jumpbot_pin.compiled.jump_law import KIND, CompiledJumpController
+from jumpbot_pin.control.jump_controller import JumpController
+from jumpbot_pin.numerics.integrators import rk4_second_order_step
+from jumpbot_pin.planning.feasibility import plan_push_off
+from jumpbot_pin.planning.target import JumpTarget
+from jumpbot_pin.simulation.simulator import simulate
+
+from . import environment_line
+
+TARGET_BARE_RATIO = 0.5
+TARGET_SPEEDUP = 12.0
+TARGET_STEP_RATIO = 1.5
+
+
+def bare_python_loop(model, t_final: float = 2.0, h: float = 1e-3) -> float:
+    """Wall time of the bare Python loop: pin.aba + classical RK4 at a fixed step over t_final, s."""
+    data = model.createData()
+    q, v, tau = pin.neutral(model), np.zeros(model.nv), np.zeros(model.nv)
+
+    def acceleration(t, q, v):
+        return pin.aba(model, data, q, v, tau)
+
+    start = time.perf_counter()
+    for i in range(round(t_final / h)):
+        q, v = rk4_second_order_step(acceleration, i * h, q, v, h)
+    return time.perf_counter() - start
+
+
+def jump_runs(robot, plan):
+    """The default jump's simulation on each path, as zero-argument callables returning the result."""
+
+    def run(controller_class, engine):
+        def go():
+            controller = controller_class(robot, plan)
+            q0, v0 = controller.initial_state
+            return simulate(robot, controller, q0, v0, 2.0, phase="ground", engine=engine)
+
+        return go
+
+    return {
+        "python": run(JumpController, "python"),
+        "compiled loop, Python controller": run(JumpController, "compiled"),
+        "compiled loop and jump law": run(CompiledJumpController, "compiled"),
+    }
+
+
+def default_jump(repeats: int) -> dict:
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    runs = jump_runs(robot, plan)
+    plant = compiled.core().Plant(
+        robot.air.model.saveToString(), robot.ground.model.saveToString(), robot.ground.model.saveToString()
+    )
+    q0, zero = pin.neutral(robot.air.model), np.zeros(6)
+    best = {name: float("inf") for name in (*runs, "bare Python aba + RK4", "bare C++ aba + RK4")}
+    results = {}
+    for _ in range(repeats):  # interleaved
+        for name, go in runs.items():
+            start = time.perf_counter()
+            results[name] = go()
+            best[name] = min(best[name], time.perf_counter() - start)
+        best["bare Python aba + RK4"] = min(best["bare Python aba + RK4"], bare_python_loop(robot.air.model))
+        start = time.perf_counter()
+        plant.aba_air_rk4_loop(q0, zero, zero, 1e-3, 2000)
+        best["bare C++ aba + RK4"] = min(best["bare C++ aba + RK4"], time.perf_counter() - start)
+    reference = results["python"]
+    bare = best["bare Python aba + RK4"]
+    print(f"  default jump, 2 s simulated, best of {repeats} (interleaved):")
+    for name, wall in best.items():
+        print(f"    {name:36s} {wall * 1e3:8.1f} ms   {wall / bare:5.2f}x bare Python   {2.0 / wall:6.1f}x real time")
+    agreement = {}
+    for name, result in results.items():
+        agreement[name] = float(max(np.abs(result.q - reference.q).max(), np.abs(result.v - reference.v).max()))
+    fast = best["compiled loop and jump law"]
+    print(f"    agreement with Python (max |Δq|, |Δv|): {agreement}")
+    print(
+        f"    compiled / bare Python = {fast / bare:.2f} (target ≤ {TARGET_BARE_RATIO}); "
+        f"Python / compiled = {best['python'] / fast:.1f}x (target ≥ {TARGET_SPEEDUP})"
+    )
+    return {"wall_s": best, "agreement": agreement, "compiled_over_bare": fast / bare,
+            "speedup": best["python"] / fast}
+
+
+def monte_carlo(samples: int) -> dict:
+    from jumpbot_pin.robustness.perturbation import Perturbation
+    from jumpbot_pin.robustness.trial import TrialSpec, run_trial
+
+    spec = TrialSpec(perturbation=Perturbation.realistic(), controller="robust")
+    walls, rows = {}, {}
+    for engine in ("python", "compiled"):
+        os.environ["JUMPBOT_ENGINE"] = engine
+        try:
+            start = time.perf_counter()
+            rows[engine] = [run_trial(spec.to_dict(), i) for i in range(samples)]
+            walls[engine] = time.perf_counter() - start
+        finally:
+            del os.environ["JUMPBOT_ENGINE"]
+    worst = 0.0
+    for a, b in zip(rows["python"], rows["compiled"], strict=True):
+        for key, value in a.items():
+            if isinstance(value, float) and np.isfinite(value) and key != "wall_time_s":
+                worst = max(worst, abs(value - b[key]) / (1 + abs(value)))
+    success = {engine: sum(bool(r["success"]) for r in rows[engine]) for engine in rows}
+    bare = bare_python_loop(jumpbot_pin.load().air.model) * samples
+    print(f"  Monte Carlo batch: {samples} realistic robots, robust controller, in process:")
+    for engine, wall in walls.items():
+        print(f"    {engine:9s} {wall:7.1f} s  ({samples / wall * 60:5.1f} trials/min, {success[engine]} landed)")
+    print(f"    bare Python aba + RK4 for the same simulated time: {bare:.1f} s")
+    print(f"    Python / compiled = {walls['python'] / walls['compiled']:.2f}x; rows agree to {worst:.1e} (relative)")
+    return {"wall_s": walls, "success": success, "bare_python_s": bare, "row_agreement": worst}
+
+
+def controller_step(calls: int) -> dict:
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    log = simulate(robot, JumpController(robot, plan), *JumpController(robot, plan).initial_state, 2.0,
+                   engine="python")
+    liftoff, touchdown, heel = (e.time for e in log.events[:3])
+    picks = {"push_off": 0.5 * liftoff, "flight": 0.5 * (liftoff + touchdown),
+             "landing": 0.5 * (touchdown + heel), "standing": 1.2}
+    out = {}
+    print(f"  controller step (compiled jump law) vs its Pinocchio calls in C++, ns per call, best of 5 x {calls}:")
+    for mode, when in picks.items():
+        controller = CompiledJumpController(robot, plan)
+        stop = int(np.searchsorted(log.t, when))
+        for i in range(stop + 1):  # replay the log up to the row: the law is in that mode
+            controller(log.t[i], log.phase[i], log.q[i], log.v[i])
+        assert controller.mode == mode, (controller.mode, mode)
+        kind = KIND[log.phase[stop]]
+        law = controller.compiled_law
+        q, v = np.ascontiguousarray(log.q[stop]), np.ascontiguousarray(log.v[stop])
+        step = law.time_torque(log.t[stop], kind, q, v, calls)[0]
+        bare = law.time_pinocchio_calls(kind, q, v, calls)[0]
+        out[mode] = {"step_ns": step, "pinocchio_ns": bare, "ratio": step / bare}
+        print(f"    {mode:9s} step {step:7.0f}   Pinocchio calls {bare:7.0f}   ratio {step / bare:4.2f}")
+    print(f"    target: ratio ≤ {TARGET_STEP_RATIO}")
+    return out
+
+
+def main(quick: bool = False, samples: int = 100, out_dir: Path | None = None) -> None:
+    print(environment_line())
+    if not compiled.available():
+        print(f"  skipped: {compiled.unavailable_reason()}")
+        return
+    result = {
+        "default_jump": default_jump(1 if quick else 5),
+        "controller_step": controller_step(2000 if quick else 20000),
+        "monte_carlo": monte_carlo(4 if quick else samples),
+    }
+    path = (out_dir or Path(__file__).parent) / ("compiled_core-quick.json" if quick else "compiled_core.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2, default=float) + "\n")
+    print(f"written {path}")
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--samples", type=int, default=100)
+    parser.add_argument("--out", type=Path, default=None)
+    args = parser.parse_args()
+    main(args.quick, args.samples, args.out)

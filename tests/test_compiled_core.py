@@ -1,0 +1,294 @@
+"""The compiled core against the Python reference: the same physics, one algorithm against the other.
+
+Piece by piece (the envelope, each phase's right-hand side, floor forces, guard vector, a Dormand–Prince
+step, the derived quantities, the jump law in every mode) and whole runs: the default jump (RE 40 and
+ideal), a drop, a Python controller called back, a tiptoe landing, the robust controller, perturbed
+robots behind the hardware loop, clipped torques, progress and a wall-clock limit — states to 1e-9 and
+event times to 1e-9 s, the same events in the same order.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import jumpbot_pin
+from jumpbot_pin import compiled
+from jumpbot_pin.control.jump_controller import JumpController, LandingSettings
+from jumpbot_pin.errors import CompiledCoreUnavailableError, InvalidArgumentError
+from jumpbot_pin.jump.run import run_jump
+from jumpbot_pin.planning.feasibility import plan_push_off
+from jumpbot_pin.planning.target import JumpTarget
+from jumpbot_pin.simulation.simulator import HybridSimulator, SimulationSettings, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+TOLERANCE = 1e-9
+
+needs_core = pytest.mark.skipif(not compiled.available(), reason=f"no compiled core: {compiled.unavailable_reason()}")
+
+
+def test_the_compiled_core_is_built_where_a_compiler_is():
+    """CI and this machine have a C++ compiler: the install must have built the core (not fallen back)."""
+    if shutil.which("c++") is None and shutil.which("g++") is None:
+        pytest.skip("no C++ compiler on this machine: the Python path is the install")
+    assert compiled.available(), compiled.unavailable_reason()
+
+
+@needs_core
+def test_the_core_was_built_against_the_pinocchio_in_use_and_pyproject_pins_it():
+    core = compiled.core()
+    assert core.PINOCCHIO_VERSION == pin.__version__ == "4.1.0"
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    assert "pin==4.1.0" in project["build-system"]["requires"]
+    assert "pin==4.1.0" in project["project"]["dependencies"]
+
+
+def assert_same_run(a, b, tolerance=TOLERANCE):
+    """Two SimulationResults: the same events (kinds, order, times) and rows (states, torques, forces)."""
+    assert [e.kind for e in a.events] == [e.kind for e in b.events]
+    times = np.array([[e.time for e in a.events], [e.time for e in b.events]])
+    assert np.abs(times[0] - times[1]).max() <= tolerance
+    assert a.t.shape == b.t.shape
+    assert np.abs(a.t - b.t).max() <= tolerance
+    assert list(a.phase) == list(b.phase)
+    for name in ("q", "v", "com", "com_velocity", "energy"):
+        assert np.abs(getattr(a, name) - getattr(b, name)).max() <= tolerance, name
+    scale = 1.0 + np.abs(a.tau).max()
+    assert np.abs(a.tau - b.tau).max() <= tolerance * scale
+    assert np.abs(a.grf - b.grf).max() <= tolerance * 1e3  # N (forces of ~100 N: relative 1e-11)
+    np.testing.assert_array_equal(a.torque_clips, b.torque_clips)
+
+
+# -- piece by piece ---------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module", params=["re40", "ideal"])
+def simulator(request):
+    robot = jumpbot_pin.load(actuators=request.param)
+    plan = plan_push_off(robot, JumpTarget())
+    controller = JumpController(robot, plan)
+    settings = SimulationSettings(2.0, "ground").for_robot(robot)
+    return HybridSimulator(robot, controller, settings, engine="compiled")
+
+
+def _random_state(phase, rng):
+    n = phase.nq
+    y = np.concatenate((0.3 * rng.standard_normal(n), 2.0 * rng.standard_normal(n)))
+    if n == 6:
+        y[1] = 0.2 + abs(y[1])
+    return y
+
+
+@needs_core
+def test_each_phase_right_hand_side_forces_and_guards_match_python(simulator):
+    rng = np.random.default_rng(3)
+    fast, phases, actuation = simulator.fast, simulator.phases, simulator.actuation
+    for phase in (phases.air, phases.ground, phases.flat):
+        kind = fast.kind_of(phase)
+        assert kind is not None
+        if kind:
+            fast.plant.set_pinned(kind, *phase.pinned())
+        for _ in range(10):
+            y = _random_state(phase, rng)
+            raw = 40.0 * rng.standard_normal(3)  # beyond the envelope too
+            actuation.raw, actuation._raw_list = raw, raw.tolist()
+            applied, _ = actuation._clip(raw.tolist(), [0.0, 0.0, 0.0])
+            actuation.hold(np.array(applied))
+            dy = phase.stepper.rhs(0.0, y)
+            dy_c = fast.plant.rhs(kind, y, raw, np.array(applied))
+            assert np.abs(dy - dy_c).max() <= 1e-12 * (1 + np.abs(dy).max())
+            forces = np.concatenate(phase.contact_forces(0.0, y, dy)[:2])
+            assert np.abs(forces - fast.plant.contact_forces(kind, y, dy)).max() <= 1e-10
+            values = phase.guard_values(y, dy)
+            assert np.abs(values - fast.plant.guard_values(kind, y, dy)).max() <= 1e-10
+            k1 = dy.copy()
+            y1, err = phase.stepper.step(0.0, y, 1e-3, k1)
+            y1_c, err_c, stages = fast.plant.step(kind, y, 1e-3, k1, raw, np.array(applied))
+            assert np.abs(y1 - y1_c).max() <= 1e-12 * (1 + np.abs(y1).max())
+            # (the error estimate is a difference of the 5th- and 4th-order solutions: round-off of the
+            # stages, ~1e-16 relative, shows in it ~1e7 times larger)
+            assert err_c == pytest.approx(err, rel=1e-6, abs=1e-12)
+            assert np.abs(stages - phase.stepper.k).max() <= 1e-10 * (1 + np.abs(stages).max())
+
+
+@needs_core
+def test_the_guard_layout_is_the_phases_own():
+    """A family changed in Python is seen: the guard vector's names and count come from the phase."""
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    settings = SimulationSettings(2.0, "ground").for_robot(robot)
+    sim = HybridSimulator(robot, JumpController(robot, plan), settings, engine="compiled")
+    from jumpbot_pin.simulation.fast_path import guard_layout
+
+    for phase in (sim.phases.air, sim.phases.ground, sim.phases.flat):
+        kinds, *_ = guard_layout(phase)
+        assert len(kinds) == phase.size == len(phase.guards)
+
+
+# -- whole runs ---------------------------------------------------------------------------------------------
+
+
+def _jump(robot, engine, **kwargs):
+    return run_jump(robot, engine=engine, **kwargs)
+
+
+@needs_core
+@pytest.mark.parametrize("actuators", ["re40", "ideal"])
+def test_the_default_jump_is_the_same_on_both_paths(actuators):
+    robot = jumpbot_pin.load(actuators=actuators)
+    python = _jump(robot, "python")
+    fast = _jump(robot, "compiled")
+    assert_same_run(python.result, fast.result)
+    assert fast.metrics.jump_height_m == pytest.approx(python.metrics.jump_height_m, abs=TOLERANCE)
+    assert [str(e.kind) for e in fast.result.events][:3] == ["liftoff", "touchdown", "heel_strike"]
+
+
+@needs_core
+def test_jumpbot_jump_uses_the_compiled_jump_law():
+    from jumpbot_pin.compiled.jump_law import CompiledJumpController
+
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    reference = JumpController(robot, plan)
+    compiled_law = CompiledJumpController(robot, plan)
+    q0, v0 = reference.initial_state
+    a = simulate(robot, reference, q0, v0, 2.0, engine="python")
+    b = simulate(robot, compiled_law, q0, v0, 2.0, engine="compiled")
+    assert_same_run(a, b)
+    assert compiled_law.mode == reference.mode == "standing"
+
+
+@needs_core
+def test_a_drop_and_a_tiptoe_landing_agree():
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    for landing in (LandingSettings(), LandingSettings(finish="tiptoe")):
+        runs = []
+        for engine in ("python", "compiled"):
+            controller = JumpController(robot, plan, landing=landing)
+            controller.start_in_flight()  # the joints held, then the landing
+            q0 = np.r_[0.0, 0.04, plan.q[-1]]  # the lift-off pose, 4 cm up, at rest
+            runs.append(simulate(robot, controller, q0, np.zeros(6), 1.0, phase="air", engine=engine))
+        assert_same_run(*runs)
+        assert "touchdown" in [str(e.kind) for e in runs[0].events]
+
+
+@needs_core
+def test_a_python_controller_plugs_in_and_clipped_torques_are_counted_alike():
+    robot = jumpbot_pin.load()
+    calls = {"python": 0, "compiled": 0}
+
+    def run(engine):
+        def controller(t, phase, q, v):
+            calls[engine] += 1
+            return np.array([30.0 * np.sin(20 * t), -25.0, 10.0 * np.cos(7 * t)])  # beyond the envelope
+
+        q0 = np.array([0.0, 0.3, 0.2, -0.5, 0.9, -0.4])  # a flight of 0.2 s (no contact)
+        return simulate(robot, controller, q0, np.zeros(6), 0.2, phase="air", engine=engine, stop_on=())
+
+    a, b = run("python"), run("compiled")
+    assert_same_run(a, b)
+    assert calls["python"] == calls["compiled"] > 190
+    assert a.torque_clips.sum() > 0
+    assert sum(str(e.kind) == "torque_limit" for e in a.events) > 0
+
+
+@needs_core
+def test_a_bad_controller_output_is_the_same_error_on_both_paths():
+    from jumpbot_pin.errors import SimulationError
+
+    robot = jumpbot_pin.load()
+    messages = []
+    for engine in ("python", "compiled"):
+
+        def controller(t, phase, q, v):
+            return np.array([0.0, np.nan if t > 0.01 else 0.0, 0.0])
+
+        with pytest.raises(SimulationError) as caught:
+            simulate(robot, controller, np.array([0, 0.3, 0.2, -0.5, 0.9, -0.4]), np.zeros(6), 0.1, "air",
+                     engine=engine)
+        messages.append(str(caught.value))
+    assert messages[0] == messages[1]
+    assert "non-finite" in messages[0]
+
+
+@needs_core
+def test_progress_and_the_wall_clock_limit_still_work():
+    robot = jumpbot_pin.load()
+    seen = []
+    outcome = run_jump(robot, engine="compiled", progress=lambda t, total: seen.append(t))
+    assert len(seen) >= 100 and seen[-1] == pytest.approx(2.0)
+    reference = run_jump(robot, engine="python")
+    assert_same_run(outcome.result, reference.result)
+
+
+@needs_core
+def test_the_robust_controller_and_perturbed_robots_agree():
+    from jumpbot_pin.robustness.perturbation import Perturbation
+    from jumpbot_pin.robustness.trial import TrialSpec, run_trial
+
+    for controller in ("paper", "robust"):
+        for index in (0, 7):
+            spec = TrialSpec(perturbation=Perturbation.realistic(), controller=controller, t_final=1.2)
+            rows = []
+            for engine in ("python", "compiled"):
+                os.environ["JUMPBOT_ENGINE"] = engine
+                try:
+                    rows.append(run_trial(spec.to_dict(), index))
+                finally:
+                    del os.environ["JUMPBOT_ENGINE"]
+            a, b = rows
+            assert a["success"] == b["success"]
+            for key, value in a.items():
+                if isinstance(value, float) and np.isfinite(value) and key != "wall_time_s":
+                    assert abs(value - b[key]) <= 1e-7 * (1 + abs(value)), key
+
+
+# -- engines ------------------------------------------------------------------------------------------------
+
+
+def test_engine_names_are_checked():
+    with pytest.raises(InvalidArgumentError, match="engine"):
+        compiled.resolve_engine("fast")
+    assert compiled.resolve_engine("python") == "python"
+
+
+def test_without_the_core_auto_falls_back_once_and_compiled_says_why(monkeypatch):
+    monkeypatch.setattr(compiled, "_core", None)
+    monkeypatch.setattr(compiled, "_reason", "not built (test)")
+    monkeypatch.setattr(compiled, "_told", False)
+    with pytest.warns(RuntimeWarning, match="Python path: not built"):
+        assert compiled.resolve_engine("auto") == "python"
+    assert compiled.resolve_engine("auto") == "python"  # (said once)
+    with pytest.raises(CompiledCoreUnavailableError, match="not built"):
+        compiled.resolve_engine("compiled")
+    robot = jumpbot_pin.load()
+    result = run_jump(robot, engine="auto", t_final=0.2).result
+    assert result.t[-1] == 0.2 and str(result.events[0].kind) == "liftoff"
+
+
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="no cmake")
+def test_cmake_without_a_compiler_configures_the_python_path(tmp_path):
+    """The build's fallback: no C++ compiler → CMake warns, builds nothing, installs the URDF."""
+    env = dict(os.environ, CXX=str(tmp_path / "no-such-compiler"))
+    done = subprocess.run(
+        ["cmake", "-S", str(ROOT), "-B", str(tmp_path / "build"), f"-DPython_EXECUTABLE={sys.executable}"],
+        env=env, capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "no C++ compiler found" in done.stderr
+    done = subprocess.run(
+        ["cmake", "--install", str(tmp_path / "build"), "--prefix", str(tmp_path / "site")],
+        capture_output=True, text=True, timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    installed = sorted(p.relative_to(tmp_path / "site").as_posix() for p in (tmp_path / "site").rglob("*.*"))
+    assert installed == ["jumpbot_pin/description/jumpbot.urdf"]
