@@ -66,6 +66,9 @@ static void set_quintic(Quintic& target, double T, In2 c) {
 
 NB_MODULE(_core, m) {
   m.doc() = "jumpbot_pin's compiled core (see cpp/core.hpp)";
+  // A simulator kept in a script's globals outlives nanobind's own teardown at interpreter exit; the
+  // report nanobind prints then is about that order, not a leak (run-to-run, instances are collected).
+  nb::set_leak_warnings(false);
   m.attr("PINOCCHIO_VERSION") = JUMPBOT_PINOCCHIO_VERSION;
   m.attr("EIGEN_VERSION") = std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
                             "." + std::to_string(EIGEN_MINOR_VERSION);

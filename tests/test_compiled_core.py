@@ -183,15 +183,22 @@ def test_a_drop_and_a_tiptoe_landing_agree():
 
 @needs_core
 def test_a_python_controller_plugs_in_and_clipped_torques_are_counted_alike():
-    robot = jumpbot_pin.load()
+    """A PD law in Python, called back every 1 ms, its feed-forward beyond the ±20 N m of the ideal motors.
+
+    (Gains a 1 ms sample-and-hold keeps stable on the light foot: stiffer ones make the sampled loop chaotic,
+    and two correct integrations then part at the tolerance's level, on either path.)
+    """
+    robot = jumpbot_pin.load(actuators="ideal")
+    q_ref = np.array([-0.5, 0.9, -0.4])
     calls = {"python": 0, "compiled": 0}
 
     def run(engine):
         def controller(t, phase, q, v):
             calls[engine] += 1
-            return np.array([30.0 * np.sin(20 * t), -25.0, 10.0 * np.cos(7 * t)])  # beyond the envelope
+            feed_forward = np.array([30.0 * np.sin(20 * t), -25.0, 10.0 * np.cos(7 * t)])
+            return 30.0 * (q_ref - q[-3:]) - 2.0 * v[-3:] + feed_forward
 
-        q0 = np.array([0.0, 0.3, 0.2, -0.5, 0.9, -0.4])  # a flight of 0.2 s (no contact)
+        q0 = np.array([0.0, 0.3, 0.2, -0.3, 0.6, -0.2])  # a flight of 0.2 s (no contact)
         return simulate(robot, controller, q0, np.zeros(6), 0.2, phase="air", engine=engine, stop_on=())
 
     a, b = run("python"), run("compiled")
@@ -199,6 +206,21 @@ def test_a_python_controller_plugs_in_and_clipped_torques_are_counted_alike():
     assert calls["python"] == calls["compiled"] > 190
     assert a.torque_clips.sum() > 0
     assert sum(str(e.kind) == "torque_limit" for e in a.events) > 0
+
+
+@needs_core
+def test_the_python_jump_controller_called_back_agrees():
+    """The jump controller as a plain callable: the compiled loop calls the Python law back (RE 40)."""
+    robot = jumpbot_pin.load()
+    plan = plan_push_off(robot, JumpTarget())
+    runs = []
+    for engine in ("python", "compiled"):
+        controller = JumpController(robot, plan)
+        q0, v0 = controller.initial_state
+        runs.append(simulate(robot, lambda t, phase, q, v, c=controller: c(t, phase, q, v), q0, v0, 1.0,
+                             engine=engine))
+    assert_same_run(*runs)
+    assert [str(e.kind) for e in runs[0].events][:2] == ["liftoff", "touchdown"]
 
 
 @needs_core
@@ -249,7 +271,7 @@ def test_the_robust_controller_and_perturbed_robots_agree():
             assert a["success"] == b["success"]
             for key, value in a.items():
                 if isinstance(value, float) and np.isfinite(value) and key != "wall_time_s":
-                    assert abs(value - b[key]) <= 1e-7 * (1 + abs(value)), key
+                    assert abs(value - b[key]) <= TOLERANCE * (1 + abs(value)), key
 
 
 # -- engines ------------------------------------------------------------------------------------------------
@@ -292,3 +314,11 @@ def test_cmake_without_a_compiler_configures_the_python_path(tmp_path):
     assert done.returncode == 0, done.stderr
     installed = sorted(p.relative_to(tmp_path / "site").as_posix() for p in (tmp_path / "site").rglob("*.*"))
     assert installed == ["jumpbot_pin/description/jumpbot.urdf"]
+
+
+def test_the_cli_offers_the_engines_the_api_knows(capsys):
+    from jumpbot_pin import cli
+
+    assert cli.ENGINE_CHOICES == compiled.ENGINES
+    assert cli.main(["jump", "--engine", "fast"]) == 2
+    assert "invalid choice: 'fast'" in capsys.readouterr().err
