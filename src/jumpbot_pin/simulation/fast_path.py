@@ -96,8 +96,10 @@ class FastPath:
         self.sim = simulator
         phases, robot, settings = simulator.phases, simulator.robot, simulator.settings
         flat = phases.flat
+        ground = robot.ground.model.saveToString()
+        # (a phase set without its exact flat-foot phase runs the flat mode in its KKT phase, in Python)
         self.plant = c.Plant(
-            robot.air.model.saveToString(), robot.ground.model.saveToString(), flat.model.saveToString()
+            robot.air.model.saveToString(), ground, ground if flat is None else flat.model.saveToString()
         )
         actuators = robot.actuators
         if actuators.kind == "ideal":
@@ -106,10 +108,13 @@ class FastPath:
             figures = actuators.envelope_figures
             self.plant.set_envelope(True, np.zeros(3), np.ascontiguousarray(figures))
         floor = phases.floor
-        self.plant.set_floor(float(floor.mu), EPSILON, float(floor.r0[0]), float(floor.r0[1]), flat.heel_x)
+        heel_x = 0.0 if flat is None else flat.heel_x
+        self.plant.set_floor(float(floor.mu), EPSILON, float(floor.r0[0]), float(floor.r0[1]), heel_x)
         self.plant.set_tolerances(settings.rtol, settings.atol)
         self.kinds: dict[int, int] = {}
         for kind, phase in ((AIR, phases.air), (GROUND, phases.ground), (FLAT, flat)):
+            if phase is None:
+                continue
             layout = guard_layout(phase)
             if layout is None or any(f.watches and type(f) is not ContactGuards for f in phase.families):
                 continue
