@@ -45,7 +45,8 @@ nanobind_add_module(_core NOMINSIZE
   cpp/module.cpp
   cpp/plant.cpp
   cpp/segment.cpp
-  cpp/jump_law.cpp)
+  cpp/jump_law.cpp
+  cpp/location.cpp)
 target_include_directories(_core PRIVATE cpp)
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
 target_compile_definitions(_core PRIVATE JUMPBOT_PINOCCHIO_VERSION="${pinocchio_VERSION}")

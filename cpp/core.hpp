@@ -5,6 +5,7 @@
 //                 DormandPrince (numerics/integrators.py)
 //   segment.cpp   FastLoop: the simulator's loop (simulation/simulator.py) inside one phase, until something
 //                 needs the Python simulator (an onset, a controller entry, a budget or progress check)
+//   location.cpp  FastLoop::locate: the event inside a step (simulation/location.py)
 //   jump_law.cpp  JumpLaw: the per-sample laws of control/jump_controller.py (push-off, stop, flight,
 //                 landing, standing: Eqs. 8-10, the COG/trunk task solvers, the ZMP bound)
 //
@@ -76,6 +77,7 @@ struct PhaseDynamics {
   std::vector<double> param, sign;
   std::vector<char> geometric;   // latched geometric guards fire below −ε (ContactGuards.watch)
   std::vector<char> force;       // force guards: checked again after each sample
+  std::vector<char> state_only;  // guards of the state alone (location._geometric): earlier crossings
   bool reads_forces = false;
 
   void setup(int kind_, const pinocchio::Model& m);
@@ -133,7 +135,8 @@ struct Held {
   bool within = true;
 };
 
-enum Status : int { TOP = 0, SAMPLE_ONSET = 1, STEP_ONSET = 2 };
+// TOP: back at the top of the Python loop; CHECK: only the work budget's check is due (then run again)
+enum Status : int { TOP = 0, SAMPLE_ONSET = 1, STEP_ONSET = 2, CHECK = 3 };
 
 // The simulator's loop inside one ABA phase (HybridSimulator.run / sample / advance, sampled controller).
 struct FastLoop {
@@ -157,6 +160,9 @@ struct FastLoop {
   Vec y, k1;
   bool has_k1 = false;
   std::vector<char> active;
+  // the budget's check due after the step from check_t of size check_hs (with any return status)
+  bool check_due = false;
+  double check_t = 0.0, check_hs = 0.0;
   // the step with onsets (STEP_ONSET)
   double step_t0 = 0, step_hs = 0, step_t1 = 0;
   Vec step_y0, step_y1, step_k1;
@@ -164,6 +170,9 @@ struct FastLoop {
   std::vector<int> onsets;
 
   int run();
+  // the event in the STEP_ONSET step (location.py): θ, the guards that fire, t and y there; false: let the
+  // Python simulator locate it (a non-finite value, no convergence, a missing sign change)
+  bool locate(double& theta, std::vector<int>& first, double& t_event, Vec& y_event);
   void sample_row(const Vec6& q, const Vec6& v, const double* dy, const double* forces = nullptr);
   void account_clips();
 };

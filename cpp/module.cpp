@@ -99,6 +99,12 @@ NB_MODULE(_core, m) {
            [](Plant& p, double mu, double eps, double r0x, double r0z, double heel_x) {
              p.floor = Floor{mu, eps, r0x, r0z, heel_x};
            })
+      .def("set_state_only",
+           [](Plant& p, int kind, std::vector<int> flags) {
+             PhaseDynamics& ph = p.phases[kind];
+             if (flags.size() != ph.kinds.size()) throw nb::value_error("state_only: one flag per guard");
+             ph.state_only.assign(flags.begin(), flags.end());
+           })
       .def("set_tolerances", [](Plant& p, double rtol, double atol) { p.rtol = rtol; p.atol = atol; })
       .def("set_pinned",
            [](Plant& p, int kind, double x, double z, double foot_angle) {
@@ -121,6 +127,7 @@ NB_MODULE(_core, m) {
              ph.sign = sign;
              ph.geometric.assign(geometric.begin(), geometric.end());
              ph.force.assign(force.begin(), force.end());
+             ph.state_only.assign(n, 0);
              ph.reads_forces = false;
              for (int k : kinds)
                if (k >= NORMAL_TIP) ph.reads_forces = true;
@@ -425,6 +432,17 @@ NB_MODULE(_core, m) {
                                    array(f.step_y1.data(), f.step_y1.size()), array2(k.data(), 7, k.cols()));
            })
       .def_ro("onsets", &FastLoop::onsets)
+      .def_ro("check_due", &FastLoop::check_due)
+      .def_ro("check_t", &FastLoop::check_t)
+      .def_ro("check_hs", &FastLoop::check_hs)
+      .def("locate",
+           [](FastLoop& f) -> nb::object {
+             double theta = 0.0, t_event = 0.0;
+             std::vector<int> first;
+             Vec y_event;
+             if (!f.locate(theta, first, t_event, y_event)) return nb::none();
+             return nb::make_tuple(theta, first, t_event, array(y_event.data(), y_event.size()));
+           })
       .def("drain_rows",
            [](FastLoop& f) {
              const size_t k = f.row_t.size();

@@ -64,6 +64,7 @@ int FastLoop::run() {
   Vec y1(ny), dy(ny);
   Vec6 q, v;
   double out[3], forces[4];
+  check_due = false;
   for (;;) {
     double next_sample = double(n) / rate;
     if (t >= next_sample) {
@@ -109,7 +110,6 @@ int FastLoop::run() {
       next_sample = double(n) / rate;
     }
     if (t >= t_final) return TOP;
-    if (steps + 1 > checkpoint) return TOP;
     // advance: one accepted step towards t_stop
     const double t_stop = std::min(next_sample, t_final);
     if (!has_k1) {
@@ -134,6 +134,11 @@ int FastLoop::run() {
       if (hh < H_MIN) return TOP;
     }
     steps += 1;
+    if (steps > checkpoint) {  // the work budget's check is due after this step (Python does it)
+      check_due = true;
+      check_t = t;
+      check_hs = hs;
+    }
     const double h_next = DormandPrince::new_step_size(hs, err, false);
     h = t1 == t_stop ? std::max(hh, h_next) : h_next;
     const double* k7 = k.data() + 6 * ny;
@@ -160,6 +165,7 @@ int FastLoop::run() {
     t = t1;
     y = y1;
     k1 = Eigen::Map<const Vec>(k7, ny);
+    if (check_due) return CHECK;
   }
 }
 

@@ -133,6 +133,36 @@ def test_the_guard_layout_is_the_phases_own():
         assert len(kinds) == phase.size == len(phase.guards)
 
 
+@needs_core
+def test_events_located_in_the_core_are_where_the_python_rules_put_them(monkeypatch):
+    """Every step with an onset (a jump: lift-off, touchdown, heel strike; a drop): the core's event against
+    location.py's on the same step — the same guards, the time and the state to round-off."""
+    from jumpbot_pin.simulation.fast_path import FastPath
+
+    pairs = []
+    original = FastPath.located
+
+    def both(self):
+        core = original(self)
+        python = self.sim.locate_in_step(*self.onset_step())  # (onset_step gives the stepper its stages)
+        pairs.append((core, python))
+        return core
+
+    monkeypatch.setattr(FastPath, "located", both)
+    robot = jumpbot_pin.load()
+    run_jump(robot, engine="compiled")
+    controller = JumpController(robot, plan_push_off(robot, JumpTarget()))
+    controller.start_in_flight()
+    q0 = np.r_[0.0, 0.04, controller.plan.q[-1]]
+    simulate(robot, controller, q0, np.zeros(6), 0.6, phase="air", engine="compiled")
+    assert len(pairs) >= 4
+    for core, python in pairs:
+        assert core is not None
+        assert core[2] == python[2]
+        assert abs(core[0] - python[0]) <= 1e-12
+        assert np.abs(core[1] - python[1]).max() <= 1e-12
+
+
 # -- whole runs ---------------------------------------------------------------------------------------------
 
 

@@ -21,13 +21,14 @@ import numpy as np
 from ..compiled import core
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Phase
 from .contact_phase import EPSILON, ContactGuards
+from .location import state_only
 from .events import EventKind, TorqueLimitDetails
 from .guard_families import JointLimits, PointHeights
 
 __all__ = ["FastPath", "guard_layout"]
 
 AIR, GROUND, FLAT = 0, 1, 2
-STEP_ONSET, SAMPLE_ONSET = 2, 1
+STEP_ONSET, SAMPLE_ONSET, CHECK = 2, 1, 3
 #: phase kinds of the core, by Phase (the controller's argument)
 PHASE_OF_KIND = (Phase.AIR, Phase.GROUND, Phase.FLAT)
 
@@ -119,6 +120,7 @@ class FastPath:
             if layout is None or any(f.watches and type(f) is not ContactGuards for f in phase.families):
                 continue
             self.plant.set_guards(kind, *layout)
+            self.plant.set_state_only(kind, [int(state_only(phase, i)) for i in range(phase.size)])
             self.kinds[id(phase)] = kind
         actuation = simulator.actuation
         if law is None:
@@ -163,6 +165,8 @@ class FastPath:
         raw, omega, tau, within = loop.held(False)
         actuation.set_state(raw, omega, tau, within, *loop.clip_state())
         self._drain(phase.phase)
+        if loop.check_due:  # the work budget's check after that step, where advance makes it (it may raise)
+            sim.checkpoint = sim.budget.check(steps, loop.check_t, loop.check_hs)
         return status, t, y, h, n
 
     def before_sample(self):
@@ -175,6 +179,18 @@ class FastPath:
         t0, y0, hs, k1, t1, y1, stages = self.loop.onset_step()
         self.sim.phase.stepper.k[:] = stages
         return t0, y0, hs, k1, t1, y1, list(self.loop.onsets)
+
+    def located(self) -> tuple[float, np.ndarray, list[int]] | None:
+        """The event in that step located in C++ (location.py's rules): (t, y, guards that fire), or None.
+
+        None when the core met what the Python code raises on (a non-finite value, no convergence): the
+        simulator then locates it itself.
+        """
+        found = self.loop.locate()
+        if found is None:
+            return None
+        _, first, t_event, y_event = found
+        return t_event, y_event, list(first)
 
     def derived_quantities(self, robot, phase, q, v, contact, check=None) -> dict[str, np.ndarray]:
         """:func:`~.log.derived_quantities` in C++ (the same formulas; ``check`` called once first)."""

@@ -18,7 +18,7 @@ from scipy.optimize import brentq
 from ..dynamics.contact_mode import GUARD_OFFSET
 from .phases import HybridPhase
 
-__all__ = ["SAME_TIME", "earlier_crossings", "locate", "refine"]
+__all__ = ["SAME_TIME", "earlier_crossings", "locate", "refine", "state_only"]
 
 #: s; events this close are handled together.
 SAME_TIME = 1e-12
@@ -136,7 +136,7 @@ def earlier_crossings(
     y = stepper.solution(t0, y0, theta * h, k1)
     values = phase.guard_values(y, stepper.rhs(t0 + theta * h, y))
     below = np.flatnonzero(values < -GUARD_OFFSET).tolist()
-    past = [i for i in below if not phase.active[i] and _geometric(phase, i)]
+    past = [i for i in below if not phase.active[i] and state_only(phase, i)]
     if not past:
         return [], theta
 
@@ -154,7 +154,7 @@ def earlier_crossings(
     return [i for r, i in roots if (r - first) * h <= SAME_TIME], first
 
 
-def _geometric(phase: HybridPhase, i: int) -> bool:
+def state_only(phase: HybridPhase, i: int) -> bool:
     """Whether guard i is a function of the state alone (a height, a margin, a slip speed), not of a force."""
     family, j = phase.family_of(i)
     return not family.needs_derivative or j in getattr(family, "geometric", ())

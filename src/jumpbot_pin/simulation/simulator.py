@@ -41,7 +41,7 @@ from ..errors import InvalidArgumentError, SimulationError
 from .actuation import Actuation
 from .contact_switch import PhaseSet
 from .events import EndDetails, EventKind
-from .fast_path import SAMPLE_ONSET, STEP_ONSET, FastPath
+from .fast_path import CHECK, SAMPLE_ONSET, STEP_ONSET, FastPath
 from .guards import Guard
 from .location import SAME_TIME, earlier_crossings, locate, refine
 from .log import Log
@@ -133,8 +133,10 @@ class HybridSimulator:
                     t_return = next_progress if self.progress is not None else math.inf
                     status, t, y, h, n_samples = fast.run(kind, t, y, h, n_samples, t_return)
                     next_sample = n_samples / self.rate
+                    if status == CHECK:  # (the budget was checked: on in the compiled loop)
+                        continue
                     if status == STEP_ONSET:
-                        t, y = self.event_in_step(*fast.onset_step())
+                        t, y = self.event_in_step(*fast.onset_step(), located=fast.located())
                         continue
                     if status == SAMPLE_ONSET:
                         q, v = self.phase.air_state(y)
@@ -245,21 +247,16 @@ class HybridSimulator:
             self.account_clips(t, y)
         return t, y, h
 
-    def event_in_step(self, t, y, hs, k1, t1, y1, onsets) -> tuple[float, np.ndarray]:
-        """Locate the first of ``onsets`` in the step (t, y) → (t1, y1) of size hs, fire it: (t, y) after."""
+    def event_in_step(self, t, y, hs, k1, t1, y1, onsets, located=None) -> tuple[float, np.ndarray]:
+        """Locate the first of ``onsets`` in the step (t, y) → (t1, y1) of size hs, fire it: (t, y) after.
+
+        ``located``: (t, y, guards) of the event found by the compiled core with the same rules, or None.
+        """
         stepper = self.phase.stepper
-        theta, first = locate(self.phase, t, y, hs, onsets)
-        if theta >= 1.0:
-            t_event, y_event = t1, y1
-        elif theta <= 0.0:
-            t_event, y_event = t, y
+        if located is None:
+            t_event, y_event, first = self.locate_in_step(t, y, hs, k1, t1, y1, onsets)
         else:
-            theta = refine(self.phase, t, y, hs, k1, theta, first[0])
-            earlier, theta = earlier_crossings(self.phase, t, y, hs, k1, theta)
-            if earlier:
-                first = earlier
-            t_event = t + theta * hs
-            y_event = stepper.solution(t, y, theta * hs, k1)
+            t_event, y_event, first = located
         if t_event - self.last_event_time <= SAME_TIME:
             self.same_time_events += 1
             if self.same_time_events > MAX_SAME_TIME_EVENTS:
@@ -273,6 +270,19 @@ class HybridSimulator:
             self.same_time_events, self.last_event_time = 0, t_event
         # the onsets that are not first stay unlatched: they are looked for again from t_event
         return t_event, self.fire(t_event, y_event, stepper.rhs(t_event, y_event), first, at_sample=False)
+
+    def locate_in_step(self, t, y, hs, k1, t1, y1, onsets) -> tuple[float, np.ndarray, list[int]]:
+        """(t, y, guards) of the first of ``onsets`` in the step (location.py: locate, refine, earlier)."""
+        theta, first = locate(self.phase, t, y, hs, onsets)
+        if theta >= 1.0:
+            return t1, y1, first
+        if theta <= 0.0:
+            return t, y, first
+        theta = refine(self.phase, t, y, hs, k1, theta, first[0])
+        earlier, theta = earlier_crossings(self.phase, t, y, hs, k1, theta)
+        if earlier:
+            first = earlier
+        return t + theta * hs, self.phase.stepper.solution(t, y, theta * hs, k1), first
 
     # -- events -----------------------------------------------------------------------------------
     def fire(
