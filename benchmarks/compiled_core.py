@@ -95,10 +95,14 @@ def default_jump(repeats: int) -> dict:
     bare = best["bare Python aba + RK4"]
     print(f"  default jump, 2 s simulated, best of {repeats} (interleaved):")
     for name, wall in best.items():
-        print(f"    {name:36s} {wall * 1e3:8.1f} ms   {wall / bare:5.2f}x bare Python   {2.0 / wall:6.1f}x real time")
+        print(
+            f"    {name:36s} {wall * 1e3:8.1f} ms   {wall / bare:5.2f}x bare Python   "
+            f"{2.0 / wall:6.1f}x real time"
+        )
     agreement = {}
     for name, result in results.items():
-        agreement[name] = float(max(np.abs(result.q - reference.q).max(), np.abs(result.v - reference.v).max()))
+        dq, dv = np.abs(result.q - reference.q).max(), np.abs(result.v - reference.v).max()
+        agreement[name] = float(max(dq, dv))
     fast = best["compiled loop and jump law"]
     print(f"    agreement with Python (max |Δq|, |Δv|): {agreement}")
     print(
@@ -132,9 +136,11 @@ def monte_carlo(samples: int) -> dict:
     bare = bare_python_loop(jumpbot_pin.load().air.model) * samples
     print(f"  Monte Carlo batch: {samples} realistic robots, robust controller, in process:")
     for engine, wall in walls.items():
-        print(f"    {engine:9s} {wall:7.1f} s  ({samples / wall * 60:5.1f} trials/min, {success[engine]} landed)")
+        rate = samples / wall * 60
+        print(f"    {engine:9s} {wall:7.1f} s  ({rate:5.1f} trials/min, {success[engine]} landed)")
     print(f"    bare Python aba + RK4 for the same simulated time: {bare:.1f} s")
-    print(f"    Python / compiled = {walls['python'] / walls['compiled']:.2f}x; rows agree to {worst:.1e} (relative)")
+    ratio = walls["python"] / walls["compiled"]
+    print(f"    Python / compiled = {ratio:.2f}x; rows agree to {worst:.1e} (relative)")
     return {"wall_s": walls, "success": success, "bare_python_s": bare, "row_agreement": worst}
 
 
@@ -147,7 +153,7 @@ def controller_step(calls: int) -> dict:
     picks = {"push_off": 0.5 * liftoff, "flight": 0.5 * (liftoff + touchdown),
              "landing": 0.5 * (touchdown + heel), "standing": 1.2}
     out = {}
-    print(f"  controller step (compiled jump law) vs its Pinocchio calls in C++, ns per call, best of 5 x {calls}:")
+    print(f"  controller step (compiled jump law) vs its Pinocchio calls in C++, ns, best of 5 x {calls}:")
     for mode, when in picks.items():
         controller = CompiledJumpController(robot, plan)
         stop = int(np.searchsorted(log.t, when))
@@ -175,7 +181,8 @@ def main(quick: bool = False, samples: int = 100, out_dir: Path | None = None) -
         "controller_step": controller_step(2000 if quick else 20000),
         "monte_carlo": monte_carlo(4 if quick else samples),
     }
-    path = (out_dir or Path(__file__).parent) / ("compiled_core-quick.json" if quick else "compiled_core.json")
+    name = "compiled_core-quick.json" if quick else "compiled_core.json"
+    path = (out_dir or Path(__file__).parent) / name
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2, default=float) + "\n")
     print(f"written {path}")

@@ -32,7 +32,9 @@ from jumpbot_pin.simulation.simulator import HybridSimulator, SimulationSettings
 ROOT = Path(__file__).resolve().parents[1]
 TOLERANCE = 1e-9
 
-needs_core = pytest.mark.skipif(not compiled.available(), reason=f"no compiled core: {compiled.unavailable_reason()}")
+needs_core = pytest.mark.skipif(
+    not compiled.available(), reason=f"no compiled core: {compiled.unavailable_reason()}"
+)
 
 
 def test_the_compiled_core_is_built_where_a_compiler_is():

@@ -86,7 +86,8 @@ class CompiledJumpController(JumpController):
         law = self.compiled_law
         kind = KIND.get(phase)
         if kind is not None and law.ready(t, kind):
-            out = law.torque(t, kind, np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float))
+            q, v = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float)
+            out = law.torque(t, kind, q, v)
             if out is not None:
                 return out
         self._take_back()

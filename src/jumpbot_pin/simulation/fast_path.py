@@ -21,9 +21,9 @@ import numpy as np
 from ..compiled import core
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Phase
 from .contact_phase import EPSILON, ContactGuards
-from .location import state_only
 from .events import EventKind, TorqueLimitDetails
 from .guard_families import JointLimits, PointHeights
+from .location import state_only
 
 __all__ = ["FastPath", "guard_layout"]
 
@@ -68,7 +68,8 @@ def guard_layout(phase) -> tuple[list, ...] | None:
                 elif what == "margin":
                     low = sign < 0
                     limit = floor.lower[who] if low else floor.upper[who]
-                    kinds.append(Q_LOWER if low else Q_UPPER), index.append(int(who)), param.append(float(limit))
+                    kinds.append(Q_LOWER if low else Q_UPPER)
+                    index.append(int(who)), param.append(float(limit))
                 else:  # slip, stop forces: not in an ABA phase
                     return None
         else:

@@ -178,7 +178,9 @@ class HybridSimulator:
             actuation.update(t, phase.phase, q, v)
         return self.after_command(t, y, q, v, before)
 
-    def after_command(self, t: float, y: np.ndarray, q: np.ndarray, v: np.ndarray, before: tuple) -> np.ndarray:
+    def after_command(
+        self, t: float, y: np.ndarray, q: np.ndarray, v: np.ndarray, before: tuple
+    ) -> np.ndarray:
         """The rest of a sample once its command is held: torque-dependent guards, the row, clip counts.
 
         ``before``: the actuation's snapshot of the command held before this sample.
