@@ -7,11 +7,13 @@ Run them all with ``python -m benchmarks`` (``--quick`` for a few-second smoke r
 from __future__ import annotations
 
 import importlib
+import json
 import os
 import platform
 import sys
+from pathlib import Path
 
-__all__ = ["environment", "environment_line"]
+__all__ = ["environment", "environment_line", "write_result"]
 
 _PACKAGES = ("pinocchio", "numpy", "sympy", "mujoco", "matplotlib")
 
@@ -54,3 +56,12 @@ def _cpu_name() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine()
+
+
+def write_result(result: dict, stem: str, quick: bool, out_dir: Path | None) -> Path:
+    """Write ``result`` as ``STEM.json`` (``STEM-quick.json`` when quick) in out_dir or here; the path."""
+    path = (out_dir or Path(__file__).parent) / (f"{stem}-quick.json" if quick else f"{stem}.json")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2, default=float) + "\n")
+    print(f"written {path}")
+    return path

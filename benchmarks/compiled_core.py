@@ -16,7 +16,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
@@ -33,7 +32,7 @@ from jumpbot_pin.planning.feasibility import plan_push_off
 from jumpbot_pin.planning.target import JumpTarget
 from jumpbot_pin.simulation.simulator import simulate
 
-from . import environment_line
+from . import environment_line, write_result
 
 TARGET_BARE_RATIO = 0.5
 TARGET_SPEEDUP = 12.0
@@ -181,11 +180,7 @@ def main(quick: bool = False, samples: int = 100, out_dir: Path | None = None) -
         "controller_step": controller_step(2000 if quick else 20000),
         "monte_carlo": monte_carlo(4 if quick else samples),
     }
-    name = "compiled_core-quick.json" if quick else "compiled_core.json"
-    path = (out_dir or Path(__file__).parent) / name
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2, default=float) + "\n")
-    print(f"written {path}")
+    write_result(result, "compiled_core", quick, out_dir)
 
 
 if __name__ == "__main__":

@@ -14,12 +14,11 @@ throughput on 6). Results: ``benchmarks/robustness.json`` (or ``--out``).
 from __future__ import annotations
 
 import argparse
-import json
 import shutil
 import tempfile
 from pathlib import Path
 
-from benchmarks import environment_line
+from benchmarks import environment_line, write_result
 from jumpbot_pin.robustness import TrialSpec, run_trial
 from jumpbot_pin.robustness.engine import run_study
 from jumpbot_pin.robustness.summary import study_summary, worst_cases
@@ -77,10 +76,7 @@ def main(
     print(f"study: {n} perturbed robots (realistic set), 0.10 m jump, RE 40, 2 workers:")
     result["study"] = study(n, 2, keep)
     result["samples"] = n
-    path = (out_dir or Path(__file__).parent) / ("robustness-quick.json" if quick else "robustness.json")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2, default=float) + "\n")
-    print(f"written {path}")
+    write_result(result, "robustness", quick, out_dir)
 
 
 if __name__ == "__main__":

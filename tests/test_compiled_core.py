@@ -354,3 +354,20 @@ def test_the_cli_offers_the_engines_the_api_knows(capsys):
     assert cli.ENGINE_CHOICES == compiled.ENGINES
     assert cli.main(["jump", "--engine", "fast"]) == 2
     assert "invalid choice: 'fast'" in capsys.readouterr().err
+
+
+@needs_core
+def test_the_benchmark_runs_quick_and_its_engines_agree(tmp_path, capsys):
+    """``benchmarks.compiled_core --quick``: every row printed, the JSON written, the jump the same to 1e-9."""
+    import json
+
+    from benchmarks import compiled_core
+
+    compiled_core.main(quick=True, out_dir=tmp_path)
+    result = json.loads((tmp_path / "compiled_core-quick.json").read_text())
+    assert set(result) == {"default_jump", "controller_step", "monte_carlo"}
+    assert max(result["default_jump"]["agreement"].values()) <= TOLERANCE
+    assert set(result["controller_step"]) == {"push_off", "flight", "landing", "standing"}
+    assert all(row["step_ns"] > 0 and row["pinocchio_ns"] > 0 for row in result["controller_step"].values())
+    assert result["monte_carlo"]["success"]["python"] == result["monte_carlo"]["success"]["compiled"]
+    assert "compiled / bare Python" in capsys.readouterr().out
