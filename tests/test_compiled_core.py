@@ -358,7 +358,7 @@ def test_the_cli_offers_the_engines_the_api_knows(capsys):
 
 @needs_core
 def test_the_benchmark_runs_quick_and_its_engines_agree(tmp_path, capsys):
-    """``benchmarks.compiled_core --quick``: every row printed, the JSON written, the jump the same to 1e-9."""
+    assert all(r["step_ns"] > 0 and r["pinocchio_ns"] > 0 for r in result["controller_step"].values())
     import json
 
     from benchmarks import compiled_core
