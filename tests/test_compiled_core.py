@@ -358,7 +358,7 @@ def test_the_cli_offers_the_engines_the_api_knows(capsys):
 
 @needs_core
 def test_the_benchmark_runs_quick_and_its_engines_agree(tmp_path, capsys):
-    assert all(r["step_ns"] > 0 and r["pinocchio_ns"] > 0 for r in result["controller_step"].values())
+    """``benchmarks.compiled_core --quick``: the rows printed, the JSON written, the jump the same to 1e-9."""
     import json
 
     from benchmarks import compiled_core
@@ -368,6 +368,6 @@ def test_the_benchmark_runs_quick_and_its_engines_agree(tmp_path, capsys):
     assert set(result) == {"default_jump", "controller_step", "monte_carlo"}
     assert max(result["default_jump"]["agreement"].values()) <= TOLERANCE
     assert set(result["controller_step"]) == {"push_off", "flight", "landing", "standing"}
-    assert all(row["step_ns"] > 0 and row["pinocchio_ns"] > 0 for row in result["controller_step"].values())
+    assert all(r["step_ns"] > 0 and r["pinocchio_ns"] > 0 for r in result["controller_step"].values())
     assert result["monte_carlo"]["success"]["python"] == result["monte_carlo"]["success"]["compiled"]
     assert "compiled / bare Python" in capsys.readouterr().out
