@@ -87,7 +87,7 @@ void JumpLaw::ground_torque(const Eigen::Vector4d& q, const Eigen::Vector4d& v, 
   acc << 0.0, a2c;
   pinocchio::crba(ground, ground_data, q);
   symmetrize(ground_data.M);
-  const Vec r = pinocchio::rnea(ground, ground_data, q, v, acc);
+  const Vec& r = pinocchio::rnea(ground, ground_data, q, v, acc);  // (data.tau: no copy)
   const Mat& H = ground_data.M;
   for (int i = 0; i < 3; ++i) out[i] = r[1 + i] - H(1 + i, 0) * (r[0] / H(0, 0));
 }
@@ -97,7 +97,7 @@ void JumpLaw::air_torque(const Vec6& q, const Vec6& v, const Vec3& a2c, double* 
   acc << 0.0, 0.0, 0.0, a2c;
   pinocchio::crba(air, air_data, q);
   symmetrize(air_data.M);
-  const Vec r = pinocchio::rnea(air, air_data, q, v, acc);
+  const Vec& r = pinocchio::rnea(air, air_data, q, v, acc);
   const Mat& H = air_data.M;
   Vec3 x;
   if (H(0, 1) == 0.0 && H(0, 0) == H(1, 1)) {
@@ -147,8 +147,8 @@ bool JumpLaw::landing(double t, const Vec6& q6, const Vec6& v6, double* out) {
   pinocchio::crba(ground, task_data, q);
   symmetrize(task_data.M);
   const Eigen::Vector4d bias = pinocchio::nonLinearEffects(ground, task_data, q, v);
-  const Mat H = task_data.M;
-  const Mat jac = pinocchio::jacobianCenterOfMass(ground, task_data, q, false);
+  const Mat& H = task_data.M;  // (references into the data: nothing below changes M or Jcom)
+  const auto& jac = pinocchio::jacobianCenterOfMass(ground, task_data, q, false);
   pinocchio::centerOfMass(ground, task_data, q, v, Eigen::Vector4d::Zero().eval(), false);
   const Vec3 drift = task_data.acom[0];
   Eigen::Matrix4d lhs;
@@ -166,7 +166,7 @@ bool JumpLaw::landing(double t, const Vec6& q6, const Vec6& v6, double* out) {
 }
 
 bool JumpLaw::flat_accelerations(const Vec6& q, const Vec6& v, double ax, double az, double at, Vec6& acc) {
-  const Mat jac = pinocchio::jacobianCenterOfMass(air, flat_data, q, false);
+  const auto& jac = pinocchio::jacobianCenterOfMass(air, flat_data, q, false);  // (flat_data.Jcom)
   pinocchio::centerOfMass(air, flat_data, q, v, Vec6::Zero().eval(), false);
   const Vec3 drift = flat_data.acom[0];
   Eigen::Matrix3d lhs;
@@ -221,7 +221,7 @@ bool JumpLaw::standing(double t, const Vec6& q, const Vec6& v, double* out) {
       if (!flat_accelerations(q, v, ax2, az, at, acc)) return false;
     }
   }
-  const Vec tau = pinocchio::rnea(air, flat_data, q, v, acc);
+  const Vec& tau = pinocchio::rnea(air, flat_data, q, v, acc);
   for (int i = 0; i < 3; ++i) out[i] = tau[3 + i];
   return true;
 }

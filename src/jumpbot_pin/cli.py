@@ -48,16 +48,6 @@ def _rate(text: str) -> float | None:
     return value
 
 
-def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a seed >= 0, got {text}")
-    return value
-
-
 def _non_negative(text: str) -> float:
     try:
         value = float(text)
@@ -150,6 +140,8 @@ def _load_robot(args):
 
 def get_argument_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``jumpbot`` command."""
+    from .cli_robustness import add_robustness_parsers, whole_number
+
     parser = _Parser(
         prog="jumpbot",
         description="Simulate, control and show the human-inspired planar jumping robot (Pinocchio).",
@@ -196,7 +188,7 @@ def get_argument_parser() -> argparse.ArgumentParser:
     )
     jump.add_argument(
         "--replay",
-        type=_seed,
+        type=whole_number("a seed"),
         default=None,
         metavar="SEED",
         help="simulate the perturbed robot of a robustness study's trial (its seed, from summary.json): the "
@@ -238,8 +230,6 @@ def get_argument_parser() -> argparse.ArgumentParser:
     from .cli_optimize import add_optimize_parser
 
     add_optimize_parser(sub, _positive, _add_actuator_arguments)
-    from .cli_robustness import add_robustness_parsers
-
     add_robustness_parsers(sub, _positive)
     return parser
 

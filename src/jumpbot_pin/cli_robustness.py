@@ -18,14 +18,22 @@ __all__ = ["add_robustness_parsers", "run_robustness", "run_sweep", "replay_tria
 CONTROLLER_CHOICES = ("paper", "robust")
 
 
-def _whole(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number >= 0, got {text}")
-    return value
+def whole_number(what: str = "a whole number"):
+    """An argparse type: an int >= 0, the error naming ``what`` ("a seed", …)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < 0:
+            raise argparse.ArgumentTypeError(f"expected {what} >= 0, got {text}")
+        return value
+
+    return parse
+
+
+_whole = whole_number()
 
 
 def _add_engine_arguments(p) -> None:

@@ -4,10 +4,12 @@
 while the run is in one of the three ABA phases with a sampled controller. The C++ loop does what the
 Python one does there — the samples (controller, envelope, torque-dependent guards, the row, the clip
 counts) and the Dormand–Prince steps with the guard vector at each step end — and returns at the top of
-the Python loop before anything else: an onset in a step (Python locates and fires it), an onset right
-after a sample (Python finishes that sample), a sample the compiled jump law leaves to Python (a mode
-entry), a budget or progress check, an integration failure (Python repeats the step and raises). So
-events, resets, impacts, mode choice and every other contact phase stay the Python reference code.
+the Python loop before anything else: an onset in a step (located in C++ by ``location.py``'s rules,
+:meth:`FastPath.located`; Python fires it), an onset right after a sample (Python finishes that sample),
+a sample the compiled jump law leaves to Python (a mode entry), a progress check, an integration failure
+(Python repeats the step and raises); when only the work budget's check is due (CHECK) Python makes it and
+the compiled loop goes on. So resets, impacts, mode choice and every other contact phase stay the Python
+reference code.
 
 The guard vector of a phase is read from its families (:class:`~.guard_families.PointHeights`,
 :class:`~.guard_families.JointLimits`, :class:`~.contact_phase.ContactGuards`); a phase that watches any

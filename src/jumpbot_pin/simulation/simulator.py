@@ -409,8 +409,8 @@ def simulate(
             every few integration steps (a controller call that never returns is not interrupted).
         engine: "auto" (default, None: ``$JUMPBOT_ENGINE`` or "auto"), "compiled" or "python"
             (:mod:`jumpbot_pin.compiled`): with a sampled controller the air, tip-hinge and flat-foot phases
-            run in the compiled loop, the rest (events, impacts, other contact phases) in Python; a Python
-            controller is called back at every sample.
+            run in the compiled loop (event location too), the rest (impacts, mode choice, other contact
+            phases) in Python; a Python controller is called back at every sample.
 
     Returns:
         :class:`~jumpbot_pin.simulation.result.SimulationResult`; its ``settings`` are
