@@ -348,6 +348,24 @@ def test_cmake_without_a_compiler_configures_the_python_path(tmp_path):
     assert installed == ["jumpbot_pin/description/jumpbot.urdf"]
 
 
+def test_a_bad_engine_in_the_environment_is_one_line_before_anything_runs(tmp_path, monkeypatch, capsys):
+    """A study would otherwise record every trial as failed: refused at the start, no folder made."""
+    from jumpbot_pin import cli
+
+    monkeypatch.setenv("JUMPBOT_ENGINE", "fast")
+    with pytest.raises(InvalidArgumentError, match="JUMPBOT_ENGINE"):
+        compiled.resolve_engine(None)
+    out = tmp_path / "study"
+    assert cli.main(["robustness", "--samples", "2", "--workers", "0", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    expected = "jumpbot: error: $JUMPBOT_ENGINE: expected one of ('auto', 'compiled', 'python'), got 'fast'"
+    assert err == [expected]
+    assert not out.exists()
+    monkeypatch.setenv("JUMPBOT_ENGINE", "python")  # the jump command's default engine is the variable's
+    args = cli.get_argument_parser().parse_args(["jump"])
+    assert args.engine is None and compiled.resolve_engine(args.engine) == "python"
+
+
 def test_the_cli_offers_the_engines_the_api_knows(capsys):
     from jumpbot_pin import cli
 

@@ -204,10 +204,10 @@ def get_argument_parser() -> argparse.ArgumentParser:
     jump.add_argument(
         "--engine",
         choices=ENGINE_CHOICES,
-        default="auto",
+        default=None,
         help="compiled: the simulator's loop and the jump law in C++ (the compiled core); python: the "
-        "reference implementation; auto: compiled when built, else python (default auto; the same jump to "
-        "1e-9)",
+        "reference implementation; auto: compiled when built, else python (default: $JUMPBOT_ENGINE, else "
+        "auto; the same jump to 1e-9)",
     )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
@@ -241,6 +241,11 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed a one-line usage error
         return int(exc.code) if isinstance(exc.code, int) else 2
+    engine = os.environ.get("JUMPBOT_ENGINE")
+    if engine and engine not in ENGINE_CHOICES:  # (before any folder: a study's trials would all fail)
+        print(f"jumpbot: error: $JUMPBOT_ENGINE: expected one of {ENGINE_CHOICES}, got {engine!r}",
+              file=sys.stderr)
+        return 2
     try:
         if args.command == "model":
             return _model(args)

@@ -72,12 +72,14 @@ def resolve_engine(engine: str | None) -> str:
     "auto" without the compiled core warns once (a ``RuntimeWarning``) and gives "python".
 
     Raises:
-        InvalidArgumentError: not one of :data:`ENGINES`.
+        InvalidArgumentError: not one of :data:`ENGINES` (``argument`` "JUMPBOT_ENGINE" when read there).
         CompiledCoreUnavailableError: "compiled" asked for and not available.
     """
     global _told
     if engine is None:
         engine = os.environ.get("JUMPBOT_ENGINE", "auto") or "auto"
+        if engine not in ENGINES:
+            raise InvalidArgumentError("JUMPBOT_ENGINE", f"(environment) expected one of {ENGINES}", engine)
     if engine not in ENGINES:
         raise InvalidArgumentError("engine", f"expected one of {ENGINES}", engine)
     if engine == "python":
