@@ -1,10 +1,11 @@
 // FastLoop: HybridSimulator's loop (simulation/simulator.py) for a sampled controller inside one ABA phase.
 //
 // It returns to the Python simulator, at the top of its loop, before anything it does not do itself: a
-// sample the compiled law cannot answer (a mode entry), a budget or progress check, an integration failure
-// (Python repeats the step and raises); after a sample whose new torque switches a contact (SAMPLE_ONSET:
-// Python finishes the sample); after an accepted step in which a guard fired (STEP_ONSET: Python locates
-// and fires the event). Rows and torque-limit onsets are buffered for the Python log.
+// sample the compiled law cannot answer (a mode entry), a progress check, an integration failure (Python
+// repeats the step and raises); after a sample whose new torque switches a contact (SAMPLE_ONSET: Python
+// finishes the sample); after an accepted step in which a guard fired (STEP_ONSET: FastLoop::locate finds
+// the event, Python fires it); after a step that makes the work budget's check due (CHECK: Python checks,
+// then runs this loop again). Rows and torque-limit onsets are buffered for the Python log.
 #include "core.hpp"
 
 #include <cmath>
