@@ -122,6 +122,19 @@ def test_each_phase_right_hand_side_forces_and_guards_match_python(simulator):
 
 
 @needs_core
+def test_the_cores_aba_is_pinocchios_bit_for_bit():
+    """The same model (serialised) and the same library: the extension's ABA equals pin.aba exactly."""
+    robot = jumpbot_pin.load()
+    model = robot.air.model
+    ground = robot.ground.model.saveToString()
+    plant = compiled.core().Plant(model.saveToString(), ground, ground)
+    data, rng = model.createData(), np.random.default_rng(5)
+    for _ in range(20):
+        q, v, tau = rng.standard_normal(6), 3.0 * rng.standard_normal(6), 10.0 * rng.standard_normal(6)
+        np.testing.assert_array_equal(plant.aba_air(q, v, tau), pin.aba(model, data, q, v, tau))
+
+
+@needs_core
 def test_the_guard_layout_is_the_phases_own():
     """A family changed in Python is seen: the guard vector's names and count come from the phase."""
     robot = jumpbot_pin.load()
