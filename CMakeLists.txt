@@ -46,7 +46,14 @@ nanobind_add_module(_core NOMINSIZE
   cpp/plant.cpp
   cpp/segment.cpp
   cpp/jump_law.cpp
-  cpp/location.cpp)
+  cpp/location.cpp
+  cpp/planar_aba.cpp
+  cpp/generated/aba_air.c
+  cpp/generated/aba_ground.c
+  cpp/generated/aba_flat.c)
+# the generated ABA is C; compiled here as C++ (the project enables no C compiler)
+set_source_files_properties(cpp/generated/aba_air.c cpp/generated/aba_ground.c cpp/generated/aba_flat.c
+  PROPERTIES LANGUAGE CXX)
 target_include_directories(_core PRIVATE cpp)
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default)
 target_compile_definitions(_core PRIVATE JUMPBOT_PINOCCHIO_VERSION="${pinocchio_VERSION}")

@@ -76,7 +76,7 @@ def default_jump(repeats: int) -> dict:
     plan = plan_push_off(robot, JumpTarget())
     runs = jump_runs(robot, plan)
     plant = compiled.core().Plant(
-        robot.air.model.saveToString(), robot.ground.model.saveToString(), robot.ground.model.saveToString()
+        *(compiled.model_bytes(m) for m in (robot.air.model, robot.ground.model, robot.ground.model))
     )
     q0, zero = pin.neutral(robot.air.model), np.zeros(6)
     best = {name: float("inf") for name in (*runs, "bare Python aba + RK4", "bare C++ aba + RK4")}

@@ -15,6 +15,8 @@
 
 #include <pinocchio/multibody.hpp>
 
+#include "planar_aba.hpp"
+
 #include <Eigen/Dense>
 #include <array>
 #include <string>
@@ -27,7 +29,8 @@ using Mat = Eigen::MatrixXd;
 using Vec3 = Eigen::Vector3d;
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 
-pinocchio::Model model_from_string(const std::string& text);
+// a model from Pinocchio's binary serialisation (Python: compiled.model_bytes)
+pinocchio::Model model_from_binary(const char* bytes, size_t size);
 
 // The motors' torque limits (GearedMotors._ends / clip, IdealActuators.clip).
 struct Envelope {
@@ -72,6 +75,10 @@ struct PhaseDynamics {
   int first = 0;         // air coordinates stored in y from this one on
   Vec6 q_air;            // air configuration buffer (the pinned foot's coordinates)
   Vec tau;               // generalized force buffer (nq)
+  // the generated ABA of the model's planar chain and its parameters (planar_aba.hpp); null: pinocchio::aba
+  GeneratedAba generated = nullptr;
+  std::vector<double> parameters;
+  std::string generated_why;  // why there is none
   // guards
   std::vector<int> kinds, index;
   std::vector<double> param, sign;
@@ -81,6 +88,8 @@ struct PhaseDynamics {
   bool reads_forces = false;
 
   void setup(int kind_, const pinocchio::Model& m);
+  // q̈ = ABA(q, v, τ) (the generated code when there is one) into ddq (nq)
+  void aba(const double* q, const double* v, const double* tau_, double* ddq);
   // air configuration of the phase state y (a buffer)
   const Vec6& air_q(const double* y);
   void air_state(const double* y, Vec6& q, Vec6& v) const;

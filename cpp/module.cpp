@@ -57,6 +57,8 @@ struct PythonCommand : Command {
   }
 };
 
+static pinocchio::Model model(const nb::bytes& b) { return model_from_binary(b.c_str(), b.size()); }
+
 static void set_quintic(Quintic& target, double T, In2 c) {
   if (c.shape(0) != 6) throw nb::value_error("a quintic has 6 coefficient rows");
   target.T = T;
@@ -76,14 +78,15 @@ NB_MODULE(_core, m) {
 
   nb::class_<Plant>(m, "Plant")
       .def("__init__",
-           [](Plant* p, const std::string& air, const std::string& ground, const std::string& flat) {
+           [](Plant* p, nb::bytes air, nb::bytes ground, nb::bytes flat) {
              new (p) Plant();
-             p->air = model_from_string(air);
+             p->air = model(air);
              p->air_data = pinocchio::Data(p->air);
              p->phases[AIR].setup(AIR, p->air);
-             p->phases[GROUND].setup(GROUND, model_from_string(ground));
-             p->phases[FLAT].setup(FLAT, model_from_string(flat));
-           })
+             p->phases[GROUND].setup(GROUND, model(ground));
+             p->phases[FLAT].setup(FLAT, model(flat));
+           },
+           "the air, ground and flat-foot models as compiled.model_bytes")
       .def("set_envelope",
            [](Plant& p, bool geared, In limit, In2 fast) {
              need(limit, 3, "limit");
@@ -105,6 +108,18 @@ NB_MODULE(_core, m) {
              if (flags.size() != ph.kinds.size()) throw nb::value_error("state_only: one flag per guard");
              ph.state_only.assign(flags.begin(), flags.end());
            })
+      .def("generated_aba",
+           [](Plant& p, int kind) {
+             const PhaseDynamics& ph = p.phases[kind];
+             return nb::make_tuple(ph.generated != nullptr, ph.generated_why);
+           },
+           "(whether the phase's ABA is the generated code, why not)")
+      .def("set_generated_aba",
+           [](Plant& p, bool on) {
+             for (PhaseDynamics& ph : p.phases)
+               ph.generated = on ? planar_aba(ph.model, ph.parameters, ph.generated_why) : nullptr;
+           },
+           "use the generated ABA where the model fits it (True, the default) or pinocchio::aba everywhere")
       .def("set_tolerances", [](Plant& p, double rtol, double atol) { p.rtol = rtol; p.atol = atol; })
       .def("set_pinned",
            [](Plant& p, int kind, double x, double z, double foot_angle) {
@@ -226,9 +241,9 @@ NB_MODULE(_core, m) {
 
   nb::class_<JumpLaw, Command>(m, "JumpLaw")
       .def("__init__",
-           [](JumpLaw* law, const std::string& ground, const std::string& air) {
+           [](JumpLaw* law, nb::bytes ground, nb::bytes air) {
              new (law) JumpLaw();
-             law->setup(model_from_string(ground), model_from_string(air));
+             law->setup(model(ground), model(air));
            })
       .def_rw("kp", &JumpLaw::kp)
       .def_rw("kd", &JumpLaw::kd)

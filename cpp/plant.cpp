@@ -10,9 +10,11 @@
 
 namespace jumpbot {
 
-pinocchio::Model model_from_string(const std::string& text) {
+pinocchio::Model model_from_binary(const char* bytes, size_t size) {
+  boost::asio::streambuf buffer;
+  buffer.sputn(bytes, std::streamsize(size));
   pinocchio::Model model;
-  model.loadFromString(text);
+  model.loadFromBinary(buffer);
   return model;
 }
 
@@ -86,6 +88,19 @@ void PhaseDynamics::setup(int kind_, const pinocchio::Model& m) {
   first = 6 - nq;
   q_air.setZero();
   tau = Vec::Zero(nq);
+  generated = planar_aba(model, parameters, generated_why);
+}
+
+void PhaseDynamics::aba(const double* q, const double* v, const double* tau_, double* ddq) {
+  if (generated) {
+    const double* arg[4] = {q, v, tau_, parameters.data()};
+    double* res[1] = {ddq};
+    generated(arg, res, nullptr, nullptr, 0);
+    return;
+  }
+  Eigen::Map<const Vec> qq(q, nq), vv(v, nq), tt(tau_, nq);
+  pinocchio::aba(model, data, qq, vv, tt);
+  for (int i = 0; i < nq; ++i) ddq[i] = data.ddq[i];
 }
 
 const Vec6& PhaseDynamics::air_q(const double* y) {
@@ -104,7 +119,6 @@ void PhaseDynamics::air_state(const double* y, Vec6& q, Vec6& v) const {
 
 void PhaseDynamics::rhs(const double* y, const double* raw, const Envelope& env, const double* held,
                         double* dy) {
-  Eigen::Map<const Vec> q(y, nq), v(y + nq, nq);
   const int a = nq - 3;
   if (env.geared) {
     double out[3];
@@ -113,11 +127,8 @@ void PhaseDynamics::rhs(const double* y, const double* raw, const Envelope& env,
   } else {
     for (int j = 0; j < 3; ++j) tau[a + j] = held[j];
   }
-  pinocchio::aba(model, data, q, v, tau);
-  for (int i = 0; i < nq; ++i) {
-    dy[i] = y[nq + i];
-    dy[nq + i] = data.ddq[i];
-  }
+  for (int i = 0; i < nq; ++i) dy[i] = y[nq + i];
+  aba(y, y + nq, tau.data(), dy + nq);
 }
 
 // -- floor forces and guards ------------------------------------------------------------------------

@@ -126,12 +126,77 @@ def test_the_cores_aba_is_pinocchios_bit_for_bit():
     """The same model (serialised) and the same library: the extension's ABA equals pin.aba exactly."""
     robot = jumpbot_pin.load()
     model = robot.air.model
-    ground = robot.ground.model.saveToString()
-    plant = compiled.core().Plant(model.saveToString(), ground, ground)
+    ground = compiled.model_bytes(robot.ground.model)
+    plant = compiled.core().Plant(compiled.model_bytes(model), ground, ground)
     data, rng = model.createData(), np.random.default_rng(5)
     for _ in range(20):
         q, v, tau = rng.standard_normal(6), 3.0 * rng.standard_normal(6), 10.0 * rng.standard_normal(6)
         np.testing.assert_array_equal(plant.aba_air(q, v, tau), pin.aba(model, data, q, v, tau))
+
+
+def _phase_models(robot):
+    from jumpbot_pin.dynamics.foot_contact import FloorContacts
+    from jumpbot_pin.simulation.phases import flat_foot_model
+
+    flat = flat_foot_model(robot, FloorContacts(robot.air.model, 0.0).flat_angle)
+    return {0: robot.air.model, 1: robot.ground.model, 2: flat}
+
+
+def _plant(models):
+    return compiled.core().Plant(*(compiled.model_bytes(models[k]) for k in (0, 1, 2)))
+
+
+@needs_core
+@pytest.mark.parametrize("seed", [None, 3, 11])
+def test_the_generated_aba_is_pinocchios_aba_on_every_phase_model(seed):
+    """cpp/generated (pinocchio::aba code-generated on the planar chain) against pin.aba: the default robot
+    and perturbed ones (other masses, COGs, inertias), random states and torques, to round-off."""
+    from jumpbot_pin.robustness.perturbation import Perturbation
+    from jumpbot_pin.robustness.trial import perturbed_robot
+
+    robot = jumpbot_pin.load() if seed is None else perturbed_robot(Perturbation.realistic().draw(seed))
+    models = _phase_models(robot)
+    plant = _plant(models)
+    rng = np.random.default_rng(7 if seed is None else seed)
+    for kind, model in models.items():
+        generated, why = plant.generated_aba(kind)
+        assert generated, why
+        data, n = model.createData(), model.nq
+        for _ in range(25):
+            q, v = rng.uniform(-1.5, 1.5, n), 4.0 * rng.standard_normal(n)
+            torque = 15.0 * rng.standard_normal(3)
+            tau = np.concatenate((np.zeros(n - 3), torque))
+            reference = pin.aba(model, data, q, v, tau)
+            ddq = plant.rhs(kind, np.concatenate((q, v)), torque, torque)[n:]
+            assert np.abs(ddq - reference).max() <= 1e-12 * (1 + np.abs(reference).max())
+
+
+@needs_core
+def test_a_model_off_the_generated_chain_runs_pinocchios_aba_and_says_why():
+    """A body that is not symmetric about the x-z plane (a product of inertia Ixy): no generated code for it,
+    and the phase's ABA is then pin.aba itself, bit for bit; the switch to Pinocchio's ABA is exact too."""
+    robot = jumpbot_pin.load()
+    models = _phase_models(robot)
+    skewed = models[0].copy()
+    inertia = skewed.inertias[4]
+    matrix = inertia.inertia.copy()
+    matrix[0, 1] = matrix[1, 0] = 0.1 * matrix[1, 1]
+    skewed.inertias[4] = pin.Inertia(inertia.mass, inertia.lever, matrix)
+    plant = _plant({**models, 0: skewed})
+    generated, why = plant.generated_aba(0)
+    assert not generated and "x-z plane" in why and "ankle" in why
+    data, rng = skewed.createData(), np.random.default_rng(2)
+    for _ in range(10):
+        q, v, torque = rng.standard_normal(6), rng.standard_normal(6), 10.0 * rng.standard_normal(3)
+        ddq = plant.rhs(0, np.concatenate((q, v)), torque, torque)[6:]
+        np.testing.assert_array_equal(ddq, pin.aba(skewed, data, q, v, np.concatenate((np.zeros(3), torque))))
+    plant = _plant(models)
+    plant.set_generated_aba(False)
+    assert plant.generated_aba(2) == (False, "")
+    data, q, v = models[2].createData(), rng.standard_normal(3), rng.standard_normal(3)
+    torque = rng.standard_normal(3)
+    ddq = plant.rhs(2, np.concatenate((q, v)), torque, torque)[3:]
+    np.testing.assert_array_equal(ddq, pin.aba(models[2], data, q, v, torque))
 
 
 @needs_core

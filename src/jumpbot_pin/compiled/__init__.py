@@ -2,9 +2,10 @@
 
 ``pip install .`` builds the extension ``jumpbot_pin.compiled._core`` (scikit-build-core, CMake, a C++17
 compiler, the ``pin`` wheel's C++ package). Without a compiler the package installs without it and runs on
-the Python path, saying so once. The Python implementation is the reference: the compiled one does the
-same arithmetic on the same Pinocchio library (agreement to 1e-9 and below is tested on jumps, drops and
-perturbed runs).
+the Python path, saying so once. The Python implementation is the reference: the compiled one runs the same
+algorithms on the same Pinocchio models — Pinocchio's C++ library, and for the ABA of the robot's planar
+chains Pinocchio's own ``aba`` code-generated through CasADi (``cpp/planar_aba.hpp``) — and agrees to 1e-9
+and below on jumps, drops and perturbed runs (tested).
 
 Engines (``simulate(..., engine=)``, ``run_jump(..., engine=)``, ``jumpbot jump --engine``):
 
@@ -23,7 +24,7 @@ import pinocchio as pin  # (loads libpinocchio_default.so before the extension n
 
 from ..errors import CompiledCoreUnavailableError, InvalidArgumentError
 
-__all__ = ["ENGINES", "available", "core", "resolve_engine", "unavailable_reason"]
+__all__ = ["ENGINES", "available", "core", "model_bytes", "resolve_engine", "unavailable_reason"]
 
 #: the engine names ``engine=`` accepts
 ENGINES = ("auto", "compiled", "python")
@@ -64,6 +65,13 @@ def core():
     if _core is None:
         raise CompiledCoreUnavailableError(_reason or "unknown")
     return _core
+
+
+def model_bytes(model: pin.Model) -> bytes:
+    """``model`` in Pinocchio's binary serialisation, as the core's constructors take it."""
+    buffer = pin.serialization.StreamBuffer()
+    model.saveToBinary(buffer)
+    return bytes(buffer.tobytes())
 
 
 def resolve_engine(engine: str | None) -> str:

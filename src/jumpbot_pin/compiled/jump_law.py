@@ -15,7 +15,7 @@ import numpy as np
 
 from ..control.jump_controller import JumpController, JumpMode
 from ..dynamics.jumpbot import Phase
-from . import core
+from . import core, model_bytes
 
 __all__ = ["CompiledJumpController"]
 
@@ -45,7 +45,7 @@ class CompiledJumpController(JumpController):
         c = core()
         self.compiled_law = None
         super().__init__(robot, plan, gains=gains, landing=landing)
-        law = c.JumpLaw(robot.ground.model.saveToString(), robot.air.model.saveToString())
+        law = c.JumpLaw(model_bytes(robot.ground.model), model_bytes(robot.air.model))
         settings = self.landing
         law.kp, law.kd = float(self.gains.kp), float(self.gains.kd)
         law.gravity = float(self.gravity)

@@ -323,7 +323,7 @@ class ContactSwitch:
         phase = mode.phase
         lifted = [name for name in POINTS if old.point(name).down and not mode.point(name).down]
         if lifted and phase is Phase.AIR:
-            left = log.contact[-1] if log.contact else np.zeros(4)  # the row just before the switch
+            left = log.last_contact()  # the row just before the switch
             force = left[:2] + left[2:]  # the whole foot's (tip and heel)
             log.event(
                 t,

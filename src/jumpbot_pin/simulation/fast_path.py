@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..compiled import core
+from ..compiled import core, model_bytes
 from ..dynamics.jumpbot import ACTUATED_JOINTS, Phase
 from .contact_phase import EPSILON, ContactGuards
 from .events import EventKind, TorqueLimitDetails
@@ -100,10 +100,10 @@ class FastPath:
         self.sim = simulator
         phases, robot, settings = simulator.phases, simulator.robot, simulator.settings
         flat = phases.flat
-        ground = robot.ground.model.saveToString()
+        ground = model_bytes(robot.ground.model)
         # (a phase set without its exact flat-foot phase runs the flat mode in its KKT phase, in Python)
         self.plant = c.Plant(
-            robot.air.model.saveToString(), ground, ground if flat is None else flat.model.saveToString()
+            model_bytes(robot.air.model), ground, ground if flat is None else model_bytes(flat.model)
         )
         actuators = robot.actuators
         if actuators.kind == "ideal":
@@ -214,13 +214,7 @@ class FastPath:
     def _drain(self, phase: Phase) -> None:
         log = self.sim.log
         t, q, v, tau, contact = self.loop.drain_rows()
-        k = len(t)
-        if k:
-            log.t.extend(t.tolist())
-            log.phase.extend([phase] * k)
-            log.q.extend(q)
-            log.v.extend(v)
-            log.tau.extend(tau)
-            log.contact.extend(contact)
+        if len(t):
+            log.rows(t, phase, q, v, tau, contact)
         for time, j, raw, limit in self.loop.drain_clips():
             log.event(time, EventKind.TORQUE_LIMIT, TorqueLimitDetails(ACTUATED_JOINTS[j], raw, limit))

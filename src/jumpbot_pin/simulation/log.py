@@ -28,8 +28,18 @@ __all__ = ["CHECK_EVERY_ROWS", "Log", "derived_quantities"]
 CHECK_EVERY_ROWS = 1024
 
 
+def _stack(items: list[np.ndarray], width: int) -> np.ndarray:
+    """(N, width) from rows (width,) and blocks (k, width), in order."""
+    if all(a.ndim == 1 for a in items):
+        return np.array(items).reshape(len(items), width)
+    return np.concatenate([a.reshape(-1, width) for a in items]) if items else np.empty((0, width))
+
+
 class Log:
     """Rows and events in the order they happen, each row with the torque applied at its state.
+
+    ``q``, ``v``, ``tau``, ``contact`` hold rows (6,), (6,), (3,), (4,) or blocks of k rows ((k, 6), …) as
+    they came (:meth:`row`, :meth:`rows`); ``t`` and ``phase`` one entry per row.
 
     Ideal actuators: the torque held when the row is added. Geared motors: the held command limited to the
     envelope at the row's joint speeds, as the plant applies it there (at a sample row that is the sample's
@@ -61,6 +71,23 @@ class Log:
             np.array(actuation.applied(v[3:].tolist())) if actuation.speed_dependent else actuation.tau
         )
 
+    def rows(self, t: np.ndarray, phase: Phase, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+             contact: np.ndarray) -> None:
+        """Add k rows of one phase at once: t (k,), q, v (k, 6), τ (k, 3), contact (k, 4) (kept as given)."""
+        self.t.extend(t.tolist())
+        self.phase.extend([phase] * len(t))
+        self.q.append(q)
+        self.v.append(v)
+        self.tau.append(tau)
+        self.contact.append(contact)
+
+    def last_contact(self) -> np.ndarray:
+        """The floor's forces (4,) of the last row (zeros before the first)."""
+        if not self.contact:
+            return np.zeros(4)
+        last = self.contact[-1]
+        return last if last.ndim == 1 else last[-1]
+
     def event(self, t: float, kind: EventKind, details: EventDetails) -> None:
         """Add an event."""
         self.events.append(Event(float(t), kind, details))
@@ -82,12 +109,9 @@ class Log:
         wall-clock limit raises from it). ``derive``: another implementation of :func:`derived_quantities`
         (the compiled one), same arguments and result.
         """
-        n = len(self.t)
-        q = np.array(self.q).reshape(n, 6)
-        v = np.array(self.v).reshape(n, 6)
-        tau = np.array(self.tau).reshape(n, 3)
+        q, v = _stack(self.q, 6), _stack(self.v, 6)
+        tau, contact = _stack(self.tau, 3), _stack(self.contact, 4)
         phase = np.array(self.phase, dtype="U10")
-        contact = np.array(self.contact).reshape(n, 4)
         return SimulationResult(
             t=np.array(self.t),
             phase=phase,
