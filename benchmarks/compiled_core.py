@@ -4,9 +4,11 @@
 
 1. The default jump's simulation (``simulate`` of the 0.10 m jump, RE 40, 2 s at 1 kHz, with its log and
    derived quantities): the Python engine; the compiled loop calling the Python jump controller back; the
-   compiled loop with the compiled jump law; beside the bare Python loop of ``pin.aba`` + classical RK4 at
-   1 ms over the same 2 s (the 6-DOF air model, zero torque, no events, no log) and the same bare loop in
-   C++. Best of N, interleaved. Targets: compiled ≤ 0.5× the bare Python loop, ≥ 12× faster than Python.
+   compiled loop with the compiled jump law; the same with ``pinocchio::aba`` in place of the generated ABA
+   (``cpp/planar_aba.hpp``); beside the bare Python loop of ``pin.aba`` + classical RK4 at 1 ms over the
+   same 2 s (the 6-DOF air model, zero torque, no events, no log) and the same bare loop in C++. Best of N,
+   interleaved. Targets: compiled ≤ 0.5× the bare Python loop, ≥ 12× faster than Python. Then one
+   right-hand side of each phase (its ABA and the envelope) in C++, generated ABA vs ``pinocchio::aba``.
 2. A Monte Carlo batch: ``run_trial`` of N realistic perturbed robots (the robust controller behind the
    hardware loop, in process), Python engine vs compiled; the same rows to 1e-7.
 3. The controller step: one compiled jump-law call in each mode (states of a default jump) beside the
@@ -30,7 +32,7 @@ from jumpbot_pin.control.jump_controller import JumpController
 from jumpbot_pin.numerics.integrators import rk4_second_order_step
 from jumpbot_pin.planning.feasibility import plan_push_off
 from jumpbot_pin.planning.target import JumpTarget
-from jumpbot_pin.simulation.simulator import simulate
+from jumpbot_pin.simulation.simulator import HybridSimulator, SimulationSettings, simulate
 
 from . import environment_line, write_result
 
@@ -64,11 +66,45 @@ def jump_runs(robot, plan):
 
         return go
 
+    def with_pinocchio_aba():
+        controller = CompiledJumpController(robot, plan)
+        q0, v0 = controller.initial_state
+        settings = SimulationSettings(2.0, "ground").for_robot(robot)
+        sim = HybridSimulator(robot, controller, settings, engine="compiled")
+        sim.fast.plant.set_generated_aba(False)
+        return sim.run(np.asarray(q0, dtype=float), np.asarray(v0, dtype=float))
+
     return {
         "python": run(JumpController, "python"),
         "compiled loop, Python controller": run(JumpController, "compiled"),
         "compiled loop and jump law": run(CompiledJumpController, "compiled"),
+        "the same, pinocchio::aba": with_pinocchio_aba,
     }
+
+
+def phase_rhs(calls: int) -> dict:
+    """ns for one right-hand side of each phase in C++: the generated ABA against pinocchio::aba."""
+    from jumpbot_pin.dynamics.foot_contact import FloorContacts
+    from jumpbot_pin.simulation.phases import flat_foot_model
+
+    robot = jumpbot_pin.load()
+    flat = flat_foot_model(robot, FloorContacts(robot.air.model, 0.0).flat_angle)
+    models = (robot.air.model, robot.ground.model, flat)
+    plant = compiled.core().Plant(*(compiled.model_bytes(m) for m in models))
+    rng = np.random.default_rng(1)
+    out = {}
+    print(f"  one right-hand side (ABA) in C++, ns, best of 5 x {calls}:")
+    for kind, name in enumerate(("air (6 DOF)", "tip hinge (4)", "flat foot (3)")):
+        n = (6, 4, 3)[kind]
+        y, torque = rng.uniform(-1.0, 1.0, 2 * n), rng.uniform(-5.0, 5.0, 3)
+        plant.set_generated_aba(True)
+        generated = plant.time_rhs(kind, y, torque, torque, calls)
+        plant.set_generated_aba(False)
+        generic = plant.time_rhs(kind, y, torque, torque, calls)
+        out[name] = {"generated_ns": generated, "pinocchio_ns": generic}
+        print(f"    {name:14s} generated {generated:6.0f}   pinocchio::aba {generic:6.0f}   "
+              f"{generic / generated:4.1f}x")
+    return out
 
 
 def default_jump(repeats: int) -> dict:
@@ -126,11 +162,13 @@ def monte_carlo(samples: int) -> dict:
             walls[engine] = time.perf_counter() - start
         finally:
             del os.environ["JUMPBOT_ENGINE"]
-    worst = 0.0
+    worst, worst_key = 0.0, None
     for a, b in zip(rows["python"], rows["compiled"], strict=True):
         for key, value in a.items():
             if isinstance(value, float) and np.isfinite(value) and key != "wall_time_s":
-                worst = max(worst, abs(value - b[key]) / (1 + abs(value)))
+                gap = abs(value - b[key]) / (1 + abs(value))
+                if gap > worst:
+                    worst, worst_key = gap, key
     success = {engine: sum(bool(r["success"]) for r in rows[engine]) for engine in rows}
     bare = bare_python_loop(jumpbot_pin.load().air.model) * samples
     print(f"  Monte Carlo batch: {samples} realistic robots, robust controller, in process:")
@@ -139,8 +177,9 @@ def monte_carlo(samples: int) -> dict:
         print(f"    {engine:9s} {wall:7.1f} s  ({rate:5.1f} trials/min, {success[engine]} landed)")
     print(f"    bare Python aba + RK4 for the same simulated time: {bare:.1f} s")
     ratio = walls["python"] / walls["compiled"]
-    print(f"    Python / compiled = {ratio:.2f}x; rows agree to {worst:.1e} (relative)")
-    return {"wall_s": walls, "success": success, "bare_python_s": bare, "row_agreement": worst}
+    print(f"    Python / compiled = {ratio:.2f}x; rows agree to {worst:.1e} (relative; worst: {worst_key})")
+    return {"wall_s": walls, "success": success, "bare_python_s": bare, "row_agreement": worst,
+            "row_agreement_worst_key": worst_key}
 
 
 def controller_step(calls: int) -> dict:
@@ -177,6 +216,7 @@ def main(quick: bool = False, samples: int = 100, out_dir: Path | None = None) -
         return
     result = {
         "default_jump": default_jump(1 if quick else 5),
+        "phase_rhs": phase_rhs(2000 if quick else 20000),
         "controller_step": controller_step(2000 if quick else 20000),
         "monte_carlo": monte_carlo(4 if quick else samples),
     }

@@ -242,8 +242,11 @@ struct JumpLaw : Command {
   void air_torque(const Vec6& q, const Vec6& v, const Vec3& a2c, double* out);
   bool landing(double t, const Vec6& q, const Vec6& v, double* out);
   bool standing(double t, const Vec6& q, const Vec6& v, double* out);
-  bool flat_accelerations(const Vec6& q, const Vec6& v, double ax, double az, double at, Vec6& acc);
-  double zmp(const Vec6& q, const Vec6& v, const Vec6& acc);
+  // (after standing()'s centroidal pass at (q, v): flat_data holds A_G, Ȧ_G, the COG)
+  bool flat_accelerations(double ax, double az, double at, Vec6& acc) const;
+  double zmp(const Vec6& acc) const;
+  double flat_mass = 0.0;
+  Vec6 flat_bias = Vec6::Zero();  // Ȧ_G v
   double within_friction(double ax, double az) const;
 };
 

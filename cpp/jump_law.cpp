@@ -165,33 +165,36 @@ bool JumpLaw::landing(double t, const Vec6& q6, const Vec6& v6, double* out) {
   return true;
 }
 
-bool JumpLaw::flat_accelerations(const Vec6& q, const Vec6& v, double ax, double az, double at, Vec6& acc) {
-  const auto& jac = pinocchio::jacobianCenterOfMass(air, flat_data, q, false);  // (flat_data.Jcom)
-  pinocchio::centerOfMass(air, flat_data, q, v, Vec6::Zero().eval(), false);
-  const Vec3 drift = flat_data.acom[0];
+bool JumpLaw::flat_accelerations(double ax, double az, double at, Vec6& acc) const {
+  // J_G,x q̈ + drift_x = ax, J_G,z q̈ + drift_z = az, Σ q̈ = at over the joints (q̈1..3 = 0: the foot is fixed)
   Eigen::Matrix3d lhs;
-  lhs.row(0) = jac.block(0, 3, 1, 3);
-  lhs.row(1) = jac.block(2, 3, 1, 3);
+  lhs.row(0) = flat_data.Ag.block(0, 3, 1, 3) / flat_mass;
+  lhs.row(1) = flat_data.Ag.block(2, 3, 1, 3) / flat_mass;
   lhs.row(2).setOnes();
-  const Vec3 rhs(ax - drift[0], az - drift[2], at);
+  const Vec3 rhs(ax - flat_bias[0] / flat_mass, az - flat_bias[2] / flat_mass, at);
   acc.setZero();
   acc.tail(3) = lhs.partialPivLu().solve(rhs);
   return acc.allFinite();  // false: singular (the Python law raises)
 }
 
-double JumpLaw::zmp(const Vec6& q, const Vec6& v, const Vec6& acc) {
-  pinocchio::computeCentroidalMomentumTimeVariation(air, flat_data, q, v, acc);
-  const double mass_ = flat_data.mass[0];
-  const Vec3 c = flat_data.com[0];
-  const Vec3 dp = flat_data.dhg.linear();
-  const double ldot = -flat_data.dhg.angular()[1];
-  return c[0] - (c[2] * dp[0] - ldot) / (dp[2] + mass_ * -air.gravity.linear()[2]);
+double JumpLaw::zmp(const Vec6& acc) const {
+  // ḣ_G = A_G q̈ + Ȧ_G v about the COG: x_ZMP = x_G − (z_G ṗ_x − L̇_y) / (ṗ_z + M g)
+  const Vec6 dh = flat_data.Ag * acc + flat_bias;
+  const Vec3& c = flat_data.com[0];
+  const double ldot = -dh[4];
+  return c[0] - (c[2] * dh[0] - ldot) / (dh[2] + flat_mass * -air.gravity.linear()[2]);
 }
 
 bool JumpLaw::standing(double t, const Vec6& q, const Vec6& v, double* out) {
-  pinocchio::centerOfMass(air, flat_data, q, v, false);
+  // one pass gives the COG, the centroidal map A_G and its rate: p = A_G,lin v (so v_G = p / M),
+  // J_G = A_G,lin / M, the COG's drift Ȧ_G,lin v / M, and ḣ_G for any q̈ (control/flat_stance.py reads the
+  // same quantities from centerOfMass, jacobianCenterOfMass and the centroidal momentum's rate)
+  pinocchio::computeCentroidalMapTimeVariation(air, flat_data, q, v);
+  flat_mass = flat_data.oYcrb[0].mass();
+  flat_bias = flat_data.dAg * v;
+  const Vec6 h = flat_data.Ag * v;
   const double x = flat_data.com[0][0], z = flat_data.com[0][2];
-  const double vx = flat_data.vcom[0][0], vz = flat_data.vcom[0][2];
+  const double vx = h[0] / flat_mass, vz = h[2] / flat_mass;
   const double trunk = q[2] + q[3] + q[4] + q[5], trunk_rate = v[2] + v[3] + v[4] + v[5];
   const double elapsed = t - stand_start;
   double p[3], dp[3], ddp[3];
@@ -209,16 +212,16 @@ bool JumpLaw::standing(double t, const Vec6& q, const Vec6& v, double* out) {
   const double margin = zmp_margin * std::abs(tip - heel);
   const double low = std::min(tip, heel) + margin, high = std::max(tip, heel) - margin;
   Vec6 acc;
-  if (!flat_accelerations(q, v, ax, az, at, acc)) return false;
-  const double z0 = zmp(q, v, acc);
+  if (!flat_accelerations(ax, az, at, acc)) return false;
+  const double z0 = zmp(acc);
   if (!(low <= z0 && z0 <= high)) {
     Vec6 shifted;
-    if (!flat_accelerations(q, v, ax + 1.0, az, at, shifted)) return false;
-    const double slope = zmp(q, v, shifted) - z0;
+    if (!flat_accelerations(ax + 1.0, az, at, shifted)) return false;
+    const double slope = zmp(shifted) - z0;
     if (slope != 0.0) {
       const double edge = std::min(std::max(z0, low), high);
       const double ax2 = ax + (edge - z0) / slope;
-      if (!flat_accelerations(q, v, ax2, az, at, acc)) return false;
+      if (!flat_accelerations(ax2, az, at, acc)) return false;
     }
   }
   const Vec& tau = pinocchio::rnea(air, flat_data, q, v, acc);

@@ -120,6 +120,22 @@ NB_MODULE(_core, m) {
                ph.generated = on ? planar_aba(ph.model, ph.parameters, ph.generated_why) : nullptr;
            },
            "use the generated ABA where the model fits it (True, the default) or pinocchio::aba everywhere")
+      .def("time_rhs",
+           [](Plant& p, int kind, In y, In raw, In held, int calls) {
+             // ns for one right-hand side of the phase (its ABA and the envelope), best of 5 rounds
+             PhaseDynamics& ph = p.phases[kind];
+             const int ny = 2 * ph.nq;
+             need(y, ny, "y");
+             std::vector<double> dy(ny);
+             double best = 1e300;
+             for (int round = 0; round < 5; ++round) {
+               const auto t0 = std::chrono::steady_clock::now();
+               for (int i = 0; i < calls; ++i) ph.rhs(y.data(), raw.data(), p.envelope, held.data(), dy.data());
+               const auto t1 = std::chrono::steady_clock::now();
+               best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count() / calls);
+             }
+             return best;
+           })
       .def("set_tolerances", [](Plant& p, double rtol, double atol) { p.rtol = rtol; p.atol = atol; })
       .def("set_pinned",
            [](Plant& p, int kind, double x, double z, double foot_angle) {
@@ -353,10 +369,7 @@ NB_MODULE(_core, m) {
                    sink += pinocchio::jacobianCenterOfMass(law.ground, law.task_data, qg, false)(0, 0);
                    pinocchio::centerOfMass(law.ground, law.task_data, qg, vg, zero4, false);
                  } else {
-                   pinocchio::centerOfMass(law.air, law.flat_data, qq, vv, false);
-                   sink += pinocchio::jacobianCenterOfMass(law.air, law.flat_data, qq, false)(0, 0);
-                   pinocchio::centerOfMass(law.air, law.flat_data, qq, vv, zero6, false);
-                   pinocchio::computeCentroidalMomentumTimeVariation(law.air, law.flat_data, qq, vv, zero6);
+                   sink += pinocchio::computeCentroidalMapTimeVariation(law.air, law.flat_data, qq, vv)(0, 0);
                    sink += pinocchio::rnea(law.air, law.flat_data, qq, vv, zero6)[0];
                  }
                }

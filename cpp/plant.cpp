@@ -183,11 +183,11 @@ void Plant::guard_values(int kind, const double* y, const double* dy, double* ou
     double value = 0.0;
     switch (p.kinds[j]) {
       case FRAME_Z:
-        if (!kinematics) {
-          pinocchio::framesForwardKinematics(air, air_data, q);
+        if (!kinematics) {  // (the joints' placements once, then only the frames watched)
+          pinocchio::forwardKinematics(air, air_data, q);
           kinematics = true;
         }
-        value = air_data.oMf[p.index[j]].translation()[2];
+        value = pinocchio::updateFramePlacement(air, air_data, p.index[j]).translation()[2];
         break;
       case Q_LOWER: value = q[p.index[j]] - p.param[j]; break;
       case Q_UPPER: value = p.param[j] - q[p.index[j]]; break;

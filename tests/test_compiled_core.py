@@ -461,8 +461,10 @@ def test_the_benchmark_runs_quick_and_its_engines_agree(tmp_path, capsys):
 
     compiled_core.main(quick=True, out_dir=tmp_path)
     result = json.loads((tmp_path / "compiled_core-quick.json").read_text())
-    assert set(result) == {"default_jump", "controller_step", "monte_carlo"}
+    assert set(result) == {"default_jump", "phase_rhs", "controller_step", "monte_carlo"}
     assert max(result["default_jump"]["agreement"].values()) <= TOLERANCE
+    assert len(result["phase_rhs"]) == 3
+    assert all(r["generated_ns"] > 0 and r["pinocchio_ns"] > 0 for r in result["phase_rhs"].values())
     assert set(result["controller_step"]) == {"push_off", "flight", "landing", "standing"}
     assert all(r["step_ns"] > 0 and r["pinocchio_ns"] > 0 for r in result["controller_step"].values())
     assert result["monte_carlo"]["success"]["python"] == result["monte_carlo"]["success"]["compiled"]
