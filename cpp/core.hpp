@@ -242,7 +242,7 @@ struct JumpLaw : Command {
   void air_torque(const Vec6& q, const Vec6& v, const Vec3& a2c, double* out);
   bool landing(double t, const Vec6& q, const Vec6& v, double* out);
   bool standing(double t, const Vec6& q, const Vec6& v, double* out);
-  // (after standing()'s centroidal pass at (q, v): flat_data holds A_G, Ȧ_G, the COG)
+  // (after standing()'s centroidal pass at (q, v): flat_data holds A_G and the COG, flat_bias = Ȧ_G v)
   bool flat_accelerations(double ax, double az, double at, Vec6& acc) const;
   double zmp(const Vec6& acc) const;
   double flat_mass = 0.0;

@@ -189,6 +189,10 @@ bool JumpLaw::standing(double t, const Vec6& q, const Vec6& v, double* out) {
   // one pass gives the COG, the centroidal map A_G and its rate: p = A_G,lin v (so v_G = p / M),
   // J_G = A_G,lin / M, the COG's drift Ȧ_G,lin v / M, and ḣ_G for any q̈ (control/flat_stance.py reads the
   // same quantities from centerOfMass, jacobianCenterOfMass and the centroidal momentum's rate)
+  // (Pinocchio 4.1 reads data.vcom[0] there without setting it; zero keeps Ȧ_G v exact — the term it adds to
+  // the angular rows is Σ A_G,lin,i v_i × vcom = M v_G × vcom, zero for vcom = 0 as for vcom = v_G — though
+  // Ȧ_G's angular rows alone then lack A_G,lin × v_G: only Ȧ_G v is used)
+  flat_data.vcom[0].setZero();
   pinocchio::computeCentroidalMapTimeVariation(air, flat_data, q, v);
   flat_mass = flat_data.oYcrb[0].mass();
   flat_bias = flat_data.dAg * v;

@@ -57,6 +57,11 @@ struct PythonCommand : Command {
   }
 };
 
+static PhaseDynamics& phase_of(Plant& p, int kind) {
+  if (kind < AIR || kind > FLAT) throw nb::value_error("kind: expected 0 (air), 1 (ground) or 2 (flat)");
+  return p.phases[kind];
+}
+
 static pinocchio::Model model(const nb::bytes& b) { return model_from_binary(b.c_str(), b.size()); }
 
 static void set_quintic(Quintic& target, double T, In2 c) {
@@ -110,7 +115,7 @@ NB_MODULE(_core, m) {
            })
       .def("generated_aba",
            [](Plant& p, int kind) {
-             const PhaseDynamics& ph = p.phases[kind];
+             const PhaseDynamics& ph = phase_of(p, kind);
              return nb::make_tuple(ph.generated != nullptr, ph.generated_why);
            },
            "(whether the phase's ABA is the generated code, why not)")
@@ -123,9 +128,11 @@ NB_MODULE(_core, m) {
       .def("time_rhs",
            [](Plant& p, int kind, In y, In raw, In held, int calls) {
              // ns for one right-hand side of the phase (its ABA and the envelope), best of 5 rounds
-             PhaseDynamics& ph = p.phases[kind];
+             PhaseDynamics& ph = phase_of(p, kind);
              const int ny = 2 * ph.nq;
              need(y, ny, "y");
+             need(raw, 3, "raw");
+             need(held, 3, "held");
              std::vector<double> dy(ny);
              double best = 1e300;
              for (int round = 0; round < 5; ++round) {
@@ -165,8 +172,10 @@ NB_MODULE(_core, m) {
            })
       .def("rhs",
            [](Plant& p, int kind, In y, In raw, In held) {
-             const int ny = 2 * p.phases[kind].nq;
+             const int ny = 2 * phase_of(p, kind).nq;
              need(y, ny, "y");
+             need(raw, 3, "raw");
+             need(held, 3, "held");
              std::vector<double> dy(ny);
              p.phases[kind].rhs(y.data(), raw.data(), p.envelope, held.data(), dy.data());
              return array(dy.data(), ny);

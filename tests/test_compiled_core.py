@@ -122,8 +122,10 @@ def test_each_phase_right_hand_side_forces_and_guards_match_python(simulator):
 
 
 @needs_core
-def test_the_cores_aba_is_pinocchios_bit_for_bit():
-    """The same model (serialised) and the same library: the extension's ABA equals pin.aba exactly."""
+def test_the_cores_pinocchio_aba_is_pin_aba_bit_for_bit():
+    """The same model (serialised) and the same library: the extension's generic pinocchio::aba (the bare C++
+    loop's, and the phases' where the generated one does not fit) equals pin.aba exactly. (The generated ABA
+    the phases run: to round-off, the tests below.)"""
     robot = jumpbot_pin.load()
     model = robot.air.model
     ground = compiled.model_bytes(robot.ground.model)
@@ -191,6 +193,10 @@ def test_a_model_off_the_generated_chain_runs_pinocchios_aba_and_says_why():
         ddq = plant.rhs(0, np.concatenate((q, v)), torque, torque)[6:]
         np.testing.assert_array_equal(ddq, pin.aba(skewed, data, q, v, np.concatenate((np.zeros(3), torque))))
     plant = _plant(models)
+    with pytest.raises(ValueError, match="kind"):
+        plant.generated_aba(3)
+    with pytest.raises(ValueError, match="raw"):
+        plant.rhs(2, np.zeros(6), np.zeros(2), np.zeros(3))
     plant.set_generated_aba(False)
     assert plant.generated_aba(2) == (False, "")
     data, q, v = models[2].createData(), rng.standard_normal(3), rng.standard_normal(3)

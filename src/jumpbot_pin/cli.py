@@ -205,9 +205,9 @@ def get_argument_parser() -> argparse.ArgumentParser:
         "--engine",
         choices=ENGINE_CHOICES,
         default=None,
-        help="compiled: the simulator's loop and the jump law in C++ (the compiled core); python: the "
-        "reference implementation; auto: compiled when built, else python (default: $JUMPBOT_ENGINE, else "
-        "auto; the same jump to 1e-9)",
+        help="compiled: the simulator's loop and the jump law in C++ (the compiled core, about 25x faster; "
+        "its ABA is Pinocchio's, code-generated for the planar chain); python: the reference implementation; "
+        "auto: compiled when built, else python (default: $JUMPBOT_ENGINE, else auto; the same jump to 1e-9)",
     )
     jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
     jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
