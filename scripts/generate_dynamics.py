@@ -13,6 +13,7 @@ against pinocchio::aba).
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -32,26 +33,48 @@ DEFINES = [
 ]
 
 
+class GenerationError(Exception):
+    """Why the files could not be generated (one line for the command line)."""
+
+
 def main(out: Path) -> None:
+    """Generate into a temporary folder, then copy the six files to ``out`` (nothing written on failure)."""
+    if out.exists() and not out.is_dir():
+        raise GenerationError(f"output folder {out} is a file")
+    compiler = os.environ.get("CXX", "g++")
+    if shutil.which(compiler) is None:
+        raise GenerationError(f"no C++ compiler {compiler!r} (set CXX)")
     prefix = Path(cmeel.__file__).parent.parent / "cmeel.prefix"
     if not (prefix / "include" / "pinocchio").is_dir():
         prefix = Path(subprocess.check_output([sys.executable, "-m", "cmeel", "cmake"], text=True).strip())
     casadi_dir = Path(casadi.__file__).parent
-    out.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "generate_aba"
+        exe, generated = Path(tmp) / "generate_aba", Path(tmp) / "generated"
+        generated.mkdir()
         command = [
-            os.environ.get("CXX", "g++"), "-std=c++17", "-O1", *DEFINES,
+            compiler, "-std=c++17", "-O1", *DEFINES,
             f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}", f"-I{casadi_dir / 'include'}",
             str(ROOT / "cpp" / "generate" / "generate_aba.cpp"),
             f"-L{casadi_dir}", "-lcasadi", f"-Wl,-rpath,{casadi_dir}", "-o", str(exe),
         ]
         print("compiling the generator (about 2 min) ...", flush=True)
-        subprocess.run(command, check=True)
-        subprocess.run([str(exe), str(out)], check=True)
-    for path in sorted(out.glob("aba_*.[ch]")):
-        print(f"wrote {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
+        if subprocess.run(command).returncode != 0:
+            raise GenerationError("the generator did not compile (its errors above)")
+        if subprocess.run([str(exe), str(generated)]).returncode != 0:
+            raise GenerationError("the generator failed (its message above)")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise GenerationError(f"cannot make the output folder {out}: {exc.strerror}") from None
+        for path in sorted(generated.glob("aba_*.[ch]")):
+            shutil.copyfile(path, out / path.name)
+            target = out / path.name
+            print(f"wrote {target.relative_to(ROOT) if target.is_relative_to(ROOT) else target}")
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "cpp" / "generated")
+    try:
+        main(Path(sys.argv[1]) if len(sys.argv) > 1 else ROOT / "cpp" / "generated")
+    except GenerationError as error:
+        print(f"generate_dynamics: error: {error}", file=sys.stderr)
+        sys.exit(1)

@@ -205,6 +205,23 @@ def test_a_model_off_the_generated_chain_runs_pinocchios_aba_and_says_why():
     np.testing.assert_array_equal(ddq, pin.aba(models[2], data, q, v, torque))
 
 
+def test_the_generator_script_refuses_bad_output_and_compiler_in_one_line(tmp_path):
+    """scripts/generate_dynamics.py: a file as the output folder, a compiler that does not exist — one line,
+    exit 1, nothing written (no compile attempted)."""
+    script = ROOT / "scripts" / "generate_dynamics.py"
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    bad = subprocess.run([sys.executable, str(script), str(a_file)], capture_output=True, text=True)
+    assert bad.returncode == 1 and bad.stderr.strip().splitlines() == [
+        f"generate_dynamics: error: output folder {a_file} is a file"
+    ]
+    out = tmp_path / "out"
+    env = {**os.environ, "CXX": str(tmp_path / "no-such-compiler")}
+    bad = subprocess.run([sys.executable, str(script), str(out)], capture_output=True, text=True, env=env)
+    assert bad.returncode == 1 and "no C++ compiler" in bad.stderr and len(bad.stderr.splitlines()) == 1
+    assert not out.exists()
+
+
 @needs_core
 def test_the_guard_layout_is_the_phases_own():
     """A family changed in Python is seen: the guard vector's names and count come from the phase."""
