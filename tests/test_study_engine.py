@@ -132,9 +132,9 @@ def test_parts_round_trip_exactly(tmp_path):
         {"sample_id": 1, "seed": 2**62 + 1, "x": 0.1 + 0.2, "nan": math.nan, "ok": True, "why": ""},
         {"sample_id": 0, "seed": 5, "x": -1e-300, "nan": 1.0, "ok": False, "why": "fell"},
     ]
-    write_part(tmp_path, rows)
-    write_part(tmp_path, rows[:1])  # a row written twice (a resumed trial) is read once
-    back = read_rows(tmp_path)
+    write_part(tmp_path, rows, "a-study")
+    write_part(tmp_path, rows[:1], "a-study")  # a row written twice (a resumed trial) is read once
+    back = read_rows(tmp_path, "a-study")
     assert [r["sample_id"] for r in back] == [0, 1]
     assert table_digest(back) == table_digest(rows)
     assert back[1]["x"] == 0.1 + 0.2 and math.isnan(back[1]["nan"])

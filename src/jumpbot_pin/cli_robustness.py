@@ -4,46 +4,105 @@ Both run their trials through :func:`~jumpbot_pin.robustness.engine.run_study` �
 processes by default, ``--scheduler tcp://HOST:PORT`` for an existing Dask cluster, ``--workers 0`` in this
 process — with the rows streamed to Parquet parts in the output folder, so ``--resume`` finishes an
 interrupted study. Heavy imports (Dask, pyarrow, matplotlib) happen only when a command runs.
+
+Every count is bounded when the options are parsed, before anything is made (exit 2, one line naming the
+bound): ``--samples`` (:data:`MAX_SAMPLES`), ``--workers`` (:data:`MAX_WORKERS_PER_CPU` per core), seeds
+(``--seed``, ``jump --replay``: numpy seeds, below 2**64), a sweep's axes and cells (``robustness.sweep``).
+``--out`` is never someone else's: a file, a symbolic link, a non-empty folder without a study of this
+command, or (``--resume``) a folder without one, is refused; nothing is ever deleted.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import sys
 from pathlib import Path
 
-__all__ = ["add_robustness_parsers", "run_robustness", "run_sweep", "replay_trial"]
+__all__ = [
+    "MAX_SAMPLES",
+    "MAX_SEED",
+    "MAX_WORKERS_PER_CPU",
+    "add_robustness_parsers",
+    "replay_trial",
+    "run_robustness",
+    "run_sweep",
+]
 
 #: the controllers a study compares (``robustness.trial.CONTROLLERS``; not imported: ``--help`` stays fast)
 CONTROLLER_CHOICES = ("paper", "robust")
+#: the most trials per controller (``robustness.engine.MAX_TRIALS``, tested equal: a 0.1 % resolution on a
+#: success rate, already days of computing; more is a typo and its id list alone would fill the memory)
+MAX_SAMPLES = 1_000_000
+#: LocalCluster processes per CPU core at most (``robustness.engine.MAX_WORKERS_PER_CPU``, tested equal)
+MAX_WORKERS_PER_CPU = 4
+#: the largest seed (``robustness.perturbation.SEED_LIMIT`` − 1: numpy seeds are 64-bit; tested equal)
+MAX_SEED = 2**64 - 1
+#: the sub-folder of each command's studies, and the task its study.json names (how a folder is recognised)
+_STUDY_FOLDERS = {
+    "robustness": {name: "jumpbot_pin.robustness.trial:run_trial" for name in CONTROLLER_CHOICES},
+    "sweep": {"cells": "jumpbot_pin.robustness.sweep:run_cell"},
+}
 
 
-def whole_number(what: str = "a whole number"):
-    """An argparse type: an int >= 0, the error naming ``what`` ("a seed", …)."""
+def max_workers() -> int:
+    """The most ``--workers`` on this machine: :data:`MAX_WORKERS_PER_CPU` per core."""
+    return MAX_WORKERS_PER_CPU * (getattr(os, "process_cpu_count", os.cpu_count)() or 1)
+
+
+def _short(text: str) -> str:
+    """``text`` for a one-line message: a long one cut, with its length."""
+    text = text.strip()
+    return text if len(text) <= 40 else f"{text[:24]}... ({len(text)} characters)"
+
+
+def whole_number(what: str = "a whole number", maximum: int | None = None, unit: str = ""):
+    """An argparse type: an int 0 … ``maximum``, the error naming ``what`` ("a seed", …) and the bound.
+
+    A seed (``what == "a seed"``) is bounded by :data:`MAX_SEED` unless ``maximum`` says otherwise.
+    """
+    if maximum is None and what == "a seed":
+        maximum = MAX_SEED
 
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {_short(text)!r}") from None
         if value < 0:
-            raise argparse.ArgumentTypeError(f"expected {what} >= 0, got {text}")
+            raise argparse.ArgumentTypeError(f"expected {what} >= 0, got {_short(text)}")
+        if maximum is not None and value > maximum:
+            bound = "2**64 - 1 (numpy seeds are 64-bit)" if maximum == MAX_SEED else f"{maximum:,}{unit}"
+            raise argparse.ArgumentTypeError(f"expected {what} <= {bound}, got {_short(text)}")
         return value
 
     return parse
 
 
-_whole = whole_number()
+def _workers(text: str) -> int:
+    """``--workers``: 0 … :func:`max_workers`."""
+    bound = max_workers()
+    value = whole_number("a number of workers")(text)
+    if value > bound:
+        raise argparse.ArgumentTypeError(
+            f"at most {bound} worker processes on this machine ({MAX_WORKERS_PER_CPU} per CPU core), "
+            f"got {value}"
+        )
+    return value
+
+
+_samples = whole_number("a number of trials", MAX_SAMPLES, " trials")
 
 
 def _add_engine_arguments(p) -> None:
     engine = p.add_mutually_exclusive_group()
     engine.add_argument(
         "--workers",
-        type=_whole,
+        type=_workers,
         default=None,
         help="Dask LocalCluster worker processes on this machine (default: one per core; 0: no Dask, "
-        "in this process)",
+        f"in this process; at most {MAX_WORKERS_PER_CPU} per core)",
     )
     engine.add_argument(
         "--scheduler",
@@ -54,7 +113,12 @@ def _add_engine_arguments(p) -> None:
     p.add_argument(
         "--resume", action="store_true", help="finish an interrupted study in --out (same options)"
     )
-    p.add_argument("--seed", type=_whole, default=2026, help="the study's root seed (default 2026)")
+    p.add_argument(
+        "--seed",
+        type=whole_number("a seed"),
+        default=2026,
+        help="the study's root seed (default 2026; below 2**64)",
+    )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar; print only the output folder")
 
@@ -70,7 +134,12 @@ def add_robustness_parsers(sub, positive) -> None:
         "the distributions of height error, peak current and ZMP margin, and the worst cases with the seed "
         "that replays each (jumpbot jump --replay SEED).",
     )
-    p.add_argument("--samples", type=_whole, default=100, help="trials per controller (default 100)")
+    p.add_argument(
+        "--samples",
+        type=_samples,
+        default=100,
+        help=f"trials per controller (default 100, at most {MAX_SAMPLES:,})",
+    )
     p.add_argument("--height", type=positive, default=0.10, help="target jump height, m (default 0.10)")
     p.add_argument(
         "--perturbation",
@@ -108,7 +177,12 @@ def add_robustness_parsers(sub, positive) -> None:
     )
     s.add_argument("axes", nargs="+", metavar="NAME=LOW:HIGH:N", help="grid axes (N values, ends included)")
     s.add_argument("--height", type=positive, default=0.10, help="target jump height, m (default 0.10)")
-    s.add_argument("--samples", type=_whole, default=0, help="perturbed trials per cell (default 0)")
+    s.add_argument(
+        "--samples",
+        type=_samples,
+        default=0,
+        help=f"perturbed trials per cell (default 0; at most {MAX_SAMPLES:,} in all the cells)",
+    )
     s.add_argument(
         "--perturbation", type=Path, default=None, help="TOML/JSON perturbation (default realistic)"
     )
@@ -124,19 +198,87 @@ def _perturbation(path: Path | None):
     return Perturbation.realistic() if path is None else Perturbation.from_file(path)
 
 
-def _prepare_out(out: Path, resume: bool) -> None:
-    from .errors import InvalidArgumentError
+def _study_kinds(out: Path) -> set[str]:
+    """The commands whose studies ``out`` holds (a sub-folder's study.json naming that command's task).
 
+    Raises:
+        StudyFileError: a study.json there is unreadable (truncated, not JSON).
+    """
+    from .robustness.table import read_study_file
+
+    kinds = set()
+    for command, folders in _STUDY_FOLDERS.items():
+        for name, task in folders.items():
+            folder = out / name
+            if folder.is_dir() and not folder.is_symlink():
+                description = read_study_file(folder)
+                if description is not None and description["task"] == task:
+                    kinds.add(command)
+    return kinds
+
+
+def _prepare_out(out: Path, resume: bool, command: str) -> None:
+    """Refuse an ``--out`` that is not (or may not become) this command's study folder; create nothing.
+
+    A file, a symbolic link (to anywhere), a non-empty folder that holds no study of ``command`` (another
+    program's, or the other command's), and with ``--resume`` a non-empty folder without a study, are
+    refused, as are study sub-folders that are links or files.
+    """
+    from .errors import InvalidArgumentError
+    from .robustness.engine import check_study_folder
+
+    if out.is_symlink():
+        raise InvalidArgumentError("out", f"{out} is a symbolic link: give the folder itself", str(out))
     if out.exists() and not out.is_dir():
-        raise InvalidArgumentError("out", "is a file, not a folder", str(out))
-    if out.exists() and any(out.iterdir()) and not resume:
+        raise InvalidArgumentError("out", f"{out} is a file, not a folder", str(out))
+    if not out.exists() or not any(out.iterdir()):
+        return
+    kinds = _study_kinds(out)
+    if not kinds:
+        if resume:
+            raise InvalidArgumentError("resume", f"{out} holds no jumpbot study", str(out))
+        raise InvalidArgumentError(
+            "out", f"{out} is not empty and holds no jumpbot study: use a new folder", str(out)
+        )
+    if kinds != {command}:
+        other = " and ".join(sorted(kinds - {command})) or command
+        raise InvalidArgumentError(
+            "resume" if resume else "out",
+            f"{out} holds a jumpbot {other} study, not a {command} one: use another folder",
+            str(out),
+        )
+    if not resume:
         raise InvalidArgumentError(
             "out", f"{out} is not empty: --resume to finish its study, or a new folder", str(out)
         )
+    for name in _STUDY_FOLDERS[command]:
+        check_study_folder(out / name)
+
+
+def _interrupted(out: Path, command: str) -> int:
+    """Ctrl-C: one line, the rows on disk counted, exit status 130."""
+    from .errors import JumpbotError
+    from .robustness.table import done_ids
+
+    kept = 0
+    for name in _STUDY_FOLDERS[command]:
+        try:
+            kept += len(done_ids(out / name))
+        except (JumpbotError, OSError):  # a folder not begun: nothing kept there
+            pass
+    print(f"jumpbot: interrupted; {kept} trials kept; --resume to finish", file=sys.stderr)
+    return 130
 
 
 def run_robustness(args) -> int:
-    """The ``robustness`` command."""
+    """The ``robustness`` command (Ctrl-C: one line and exit status 130, the rows so far kept)."""
+    try:
+        return _robustness(args)
+    except KeyboardInterrupt:
+        return _interrupted(args.out, "robustness")
+
+
+def _robustness(args) -> int:
     from .robustness import TrialSpec, run_trial
     from .robustness.engine import run_study
     from .robustness.summary import study_summary, worst_cases
@@ -146,7 +288,7 @@ def run_robustness(args) -> int:
 
         raise InvalidArgumentError("samples", "expected at least 1 trial", args.samples)
     out: Path = args.out
-    _prepare_out(out, args.resume)
+    _prepare_out(out, args.resume, "robustness")
     perturbation = _perturbation(args.perturbation)
     controllers = CONTROLLER_CHOICES if args.controller == "both" else (args.controller,)
     report: dict = {
@@ -240,14 +382,19 @@ def _robustness_text(report: dict, controllers, out: Path) -> str:
 
 
 def run_sweep(args) -> int:
-    """The ``sweep`` command."""
+    """The ``sweep`` command (Ctrl-C: one line and exit status 130, the rows so far kept)."""
+    try:
+        return _sweep(args)
+    except KeyboardInterrupt:
+        return _interrupted(args.out, "sweep")
+
+
+def _sweep(args) -> int:
     from .robustness import TrialSpec
     from .robustness.engine import run_study
     from .robustness.sweep import SweepSpec, parse_axis, run_cell
 
     axes = tuple(parse_axis(text) for text in args.axes)
-    out: Path = args.out
-    _prepare_out(out, args.resume)
     trial = TrialSpec(
         perturbation=_perturbation(args.perturbation),
         controller=args.controller,
@@ -255,7 +402,9 @@ def run_sweep(args) -> int:
         root_seed=args.seed,
         height=args.height,
     )
-    sweep = SweepSpec(axes=axes, height=args.height, samples=args.samples, trial=trial)
+    sweep = SweepSpec(axes=axes, height=args.height, samples=args.samples, trial=trial)  # checks its size
+    out: Path = args.out
+    _prepare_out(out, args.resume, "sweep")
     run = run_study(
         run_cell,
         sweep.to_dict(),

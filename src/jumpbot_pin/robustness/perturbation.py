@@ -32,7 +32,20 @@ from ..checks import is_real
 from ..description import JUMPBOT_LINKS, DescriptionChanges
 from ..errors import InvalidArgumentError
 
-__all__ = ["Perturbation", "World", "sample_seed"]
+__all__ = ["SEED_LIMIT", "Perturbation", "World", "check_seed", "sample_seed"]
+
+#: seeds are numpy's 64-bit seeds: 0 ≤ seed < SEED_LIMIT (every seed a study writes is below 2**63)
+SEED_LIMIT = 2**64
+
+
+def check_seed(name: str, value) -> int:
+    """``value`` as a seed, 0 ≤ value < :data:`SEED_LIMIT`; else InvalidArgumentError of ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise InvalidArgumentError(name, "expected a non-negative integer", value)
+    if value >= SEED_LIMIT:
+        raise InvalidArgumentError(name, f"expected a seed below 2**64 = {SEED_LIMIT}, got {value}", value)
+    return int(value)
+
 
 #: the figures that are ranges (low, high), drawn uniformly; low == high is a fixed figure, None: the model's
 _RANGES = ("gear_efficiency", "supply_fraction", "coulomb_friction", "viscous_friction", "floor_friction")
@@ -44,9 +57,7 @@ def sample_seed(root_seed: int, sample_id: int) -> int:
     ``SeedSequence(root_seed, spawn_key=(sample_id,))`` — the ``sample_id``-th child of the root's
     ``spawn()`` — so each sample's world is independent and any worker can compute it alone.
     """
-    for name, value in (("root_seed", root_seed), ("sample_id", sample_id)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
-            raise InvalidArgumentError(name, "expected a non-negative integer", value)
+    root_seed, sample_id = check_seed("root_seed", root_seed), check_seed("sample_id", sample_id)
     sequence = np.random.SeedSequence(int(root_seed), spawn_key=(int(sample_id),))
     return int(sequence.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
@@ -264,9 +275,7 @@ class Perturbation:
 
         ``actuators="ideal"`` leaves out the motor figures (η, supply) that ideal torque sources lack.
         """
-        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise InvalidArgumentError("seed", "expected a non-negative integer", seed)
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(check_seed("seed", seed))
 
         def normal(sigma: float) -> float:
             return float(sigma * np.clip(rng.standard_normal(), -3.0, 3.0))

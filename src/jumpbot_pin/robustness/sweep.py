@@ -23,11 +23,18 @@ from ..errors import InvalidArgumentError, JumpbotError
 from ..planning.feasibility import largest_feasible_height
 from ..planning.target import JumpTarget
 from .design import DESIGN_PARAMETERS, Design, design_robot
+from .engine import MAX_TRIALS
 from .perturbation import World
 from .summary import study_summary
 from .trial import TrialSpec, run_trial, run_world
 
-__all__ = ["SweepAxis", "SweepSpec", "grid_values", "parse_axis", "run_cell"]
+__all__ = ["MAX_AXIS_VALUES", "MAX_CELLS", "SweepAxis", "SweepSpec", "grid_values", "parse_axis", "run_cell"]
+
+#: the most values on one axis (a 1000-point line is already finer than any design choice)
+MAX_AXIS_VALUES = 1000
+#: the most cells in a sweep (100,000 designs at ~1 s each is a day on two cores; more is a typo: six
+#: 1000-point axes would be 10**18 cells)
+MAX_CELLS = 100_000
 
 
 @dataclass(frozen=True)
@@ -41,6 +48,12 @@ class SweepAxis:
         if self.name not in DESIGN_PARAMETERS:
             raise InvalidArgumentError(
                 "axis", f"unknown design parameter; known: {sorted(DESIGN_PARAMETERS)}", self.name
+            )
+        if len(self.values) > MAX_AXIS_VALUES:
+            raise InvalidArgumentError(
+                self.name,
+                f"at most {MAX_AXIS_VALUES} values on an axis, got {len(self.values)}",
+                len(self.values),
             )
         if not self.values or not all(is_real(v) and math.isfinite(v) and v > 0 for v in self.values):
             raise InvalidArgumentError(self.name, "expected positive finite values", self.values)
@@ -56,14 +69,19 @@ def parse_axis(text: str) -> SweepAxis:
         if ":" in spec:
             low, high, n = spec.split(":")
             count = int(n)
-            if count < 1 or count > 1000:
+            if count < 1 or count > MAX_AXIS_VALUES:
                 raise ValueError
             values = tuple(np.linspace(float(low), float(high), count)) if count > 1 else (float(low),)
         else:
+            if spec.count(",") >= MAX_AXIS_VALUES:  # before the list is built
+                raise ValueError
             values = tuple(float(v) for v in spec.split(","))
     except ValueError:
         raise InvalidArgumentError(
-            name, "expected LOW:HIGH:N (N a whole number 1-1000) or V1,V2,...", spec
+            name,
+            f"expected LOW:HIGH:N (N a whole number 1-{MAX_AXIS_VALUES}) or V1,V2,... "
+            f"(at most {MAX_AXIS_VALUES} values)",
+            spec[:100],
         ) from None
     return SweepAxis(name.strip(), values)
 
@@ -91,6 +109,19 @@ class SweepSpec:
             raise InvalidArgumentError("axes", "expected at least one axis and no name twice", names)
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 0:
             raise InvalidArgumentError("samples", "expected a whole number ≥ 0", self.samples)
+        if self.cells > MAX_CELLS:
+            raise InvalidArgumentError(
+                "axes",
+                f"at most {MAX_CELLS:,} cells in a sweep, got {self.cells:,} (shape {self.shape})",
+                self.cells,
+            )
+        if self.cells * self.samples > MAX_TRIALS:
+            raise InvalidArgumentError(
+                "samples",
+                f"at most {MAX_TRIALS:,} perturbed trials in a sweep, "
+                f"got {self.cells:,} cells × {self.samples:,}",
+                self.samples,
+            )
         for name in ("height", "max_height"):
             value = getattr(self, name)
             if not is_real(value) or not math.isfinite(value) or value <= 0:
@@ -104,7 +135,7 @@ class SweepSpec:
     @property
     def cells(self) -> int:
         """How many cells."""
-        return int(np.prod(self.shape))
+        return math.prod(self.shape)
 
     def design(self, cell: int) -> Design:
         """The design of cell ``cell`` (C order)."""
