@@ -26,8 +26,6 @@ import pytest
 from jumpbot_pin.cli import get_argument_parser, main
 from jumpbot_pin.errors import InvalidArgumentError, JumpbotError
 
-pytestmark = pytest.mark.slow
-
 #: a study's trials as short as a row needs (the first 50 ms of the push-off)
 TINY = ["--controller", "robust", "--t-final", "0.05", "--workers", "0", "--no-plots", "--quiet"]
 
@@ -153,6 +151,7 @@ def _limited_memory() -> None:  # preexec_fn: the old code's huge lists die of M
     resource.setrlimit(resource.RLIMIT_AS, (4 << 30, 4 << 30))
 
 
+@pytest.mark.slow
 def test_a_huge_sweep_on_the_command_line_is_one_line_and_exit_2(tmp_path):
     out = tmp_path / "sweep"
     axes = [f"{n}=1:2:1000" for n in ("gear_ratio", "trunk_mass", "shank_length")]
@@ -415,6 +414,7 @@ def _gone(pgid: int) -> bool:
     return False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("to", ["group", "driver"])
 def test_ctrl_c_on_a_dask_study_is_one_line_and_exit_130(tmp_path, to):
     from jumpbot_pin.robustness.table import done_ids
