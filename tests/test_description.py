@@ -300,10 +300,13 @@ def test_description_from_string():
 def test_a_moving_body_without_inertia_is_refused_naming_its_joint(tmp_path):
     path = tmp_path / "massless.urdf"
     path.write_text(re.sub(r'(<link name="trunk">)\s*<inertial>.*?</inertial>', r"\1", URDF_TEXT, flags=re.S))
-    load_description(path)  # a link without <inertial> is a massless frame, as URDF allows ...
+    description = load_description(path)  # a link without <inertial> is a massless frame, as URDF allows ...
     with pytest.raises(DescriptionError) as info:
-        jumpbot_pin.load(path)  # ... but the hip then moves nothing: H is singular
+        build_model(description)  # ... but the hip then moves nothing: H is singular
     assert info.value.element == "hip" and "singular" in str(info.value)
+    with pytest.raises(DescriptionError) as info:
+        jumpbot_pin.load(path)  # the jumping robot's four bodies must have mass: named before
+    assert info.value.element == "trunk" and "<inertial>" in str(info.value)
 
 
 def test_inertial_without_origin_puts_the_cog_at_the_link_origin(tmp_path, robot):

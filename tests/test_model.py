@@ -9,6 +9,7 @@ from support.finite_differences import christoffel_coriolis, fd_jacobian
 
 import jumpbot_pin
 from jumpbot_pin import CONTACT_POINTS, JUMPBOT_LINKS, InvalidArgumentError
+from jumpbot_pin.checks import MAX_COORDINATE
 
 GRAVITY = 9.81
 
@@ -403,12 +404,15 @@ def test_strided_and_big_endian_input_give_the_same_results(model, rng):
     np.testing.assert_array_equal(model.com_jacobian(swapped), model.com_jacobian(qc))
 
 
-def test_large_finite_input_is_accepted(model):
-    # Finite entries whose squares or sum overflow are legal input (the check must not reject them).
-    q = np.zeros(model.nq)
-    q[0] = 1.7e308
-    q[1] = 1.7e308 if model.nq == 6 else 0.0
+def test_coordinates_up_to_the_bound_are_accepted_beyond_it_refused(model):
+    # Every entry at the bound: the norm is above it (the fast test fails), the exact test accepts.
+    q = np.full(model.nq, MAX_COORDINATE)
     assert model.mass_matrix(q).shape == (model.nv, model.nv)
+    assert model.com(q).shape == (2,)
+    q[0] = 1.7e308  # finite, but far beyond any answer's accuracy (the COG Jacobian had a NaN row here)
+    with pytest.raises(InvalidArgumentError, match=r"\|q\[0\]\| = 1\.7e\+308 is above 10000") as info:
+        model.mass_matrix(q)
+    assert info.value.argument == "q"
 
 
 def test_unknown_frame_raises(model):

@@ -5,6 +5,14 @@ accept descriptions that cannot be simulated: a negative mass, an inertia tensor
 definite or breaks the triangle inequality, a joint whose parent link does not exist. Every problem raises
 :class:`~jumpbot_pin.errors.DescriptionError` naming the link or joint.
 
+Bounded input: a file must be a regular file of at most :data:`MAX_URDF_BYTES` of UTF-8 text (a FIFO or a
+device is refused before anything is read from it); every length is at most :data:`MAX_LENGTH`, every mass
+at most :data:`MAX_LINK_MASS`, every inertia entry at most :data:`MAX_LINK_INERTIA` and every gear
+reduction within [1 / :data:`MAX_GEAR_RATIO`, :data:`MAX_GEAR_RATIO`], so that the checks below and
+Pinocchio's sums stay far from overflow (a 1e300 kg link or a 1e308 inertia entry would make them inf or
+NaN, and an overflowed check passes). The root link is fixed to the world: an ``<inertial>`` on it (or on a
+link fixed to it) is refused, since its mass would count in the robot's mass but never move.
+
 Planar robots: a robot moving in a plane with unit normal ``n`` must have every revolute joint axis along
 ``±n`` and every prismatic axis normal to ``n`` (axes are compared in the world frame at the zero pose).
 """
@@ -12,7 +20,10 @@ Planar robots: a robot moving in a plane with unit normal ``n`` must have every 
 from __future__ import annotations
 
 import io
+import logging
 import math
+import os
+import stat
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,15 +31,21 @@ from xml.parsers import expat
 
 import numpy as np
 
-from ..errors import DescriptionError
+from ..errors import DescriptionError, InvalidArgumentError
 
 __all__ = [
     "DEFAULT_URDF",
     "JUMPBOT_LINKS",
+    "MAX_GEAR_RATIO",
+    "MAX_LENGTH",
+    "MAX_LINK_INERTIA",
+    "MAX_LINK_MASS",
+    "MAX_URDF_BYTES",
     "Inertial",
     "JointInfo",
     "RobotDescription",
     "load_description",
+    "world_axes",
 ]
 
 
@@ -46,6 +63,17 @@ DEFAULT_URDF = _find_default_urdf()
 
 #: The four rigid bodies of the paper, from the ground up.
 JUMPBOT_LINKS = ("foot", "shank", "thigh", "trunk")
+
+#: Largest URDF accepted, bytes (4 MiB; the shipped one has 9 kB): read whole, parsed three times.
+MAX_URDF_BYTES = 4 * 2**20
+#: Largest |coordinate| of a joint or inertial origin, m: a robot of a kilometre is a typo.
+MAX_LENGTH = 1e3
+#: Largest link mass, kg.
+MAX_LINK_MASS = 1e6
+#: Largest |entry| of a link's inertia tensor, kg m² (a 1e6 kg link of 1 m radius has 1e6 kg m²).
+MAX_LINK_INERTIA = 1e6
+#: Largest gear reduction N of a ``<transmission>``, and 1 / MAX_GEAR_RATIO the smallest (a speed-up gear).
+MAX_GEAR_RATIO = 1e4
 
 _AXIS_TOLERANCE = 1e-9
 _SUPPORTED_JOINTS = ("revolute", "prismatic", "fixed")
@@ -134,7 +162,9 @@ def load_description(
             ``source`` is None, none otherwise.
 
     Raises:
-        DescriptionError: the file is missing or not a URDF, or a link or joint is invalid.
+        DescriptionError: the file is missing, not a regular file, larger than MAX_URDF_BYTES, not UTF-8 or
+            not a URDF, or a link or joint is invalid.
+        InvalidArgumentError: ``source`` is neither None, a string nor a path.
     """
     if source is None:
         source = DEFAULT_URDF
@@ -152,6 +182,7 @@ def load_description(
         if link.inertial is not None:
             inertials[link.name] = _check_inertial(link.name, link.inertial)
     joints = _check_joints(urdf, links)
+    _refuse_fixed_mass(joints, links, inertials)
     _check_axes(joints, links, normal)
     return RobotDescription(
         source=name,
@@ -184,6 +215,12 @@ def _gear_ratios(xml: str, joints: dict[str, JointInfo]) -> dict[str, float]:
             raise DescriptionError(
                 name, f"mechanicalReduction must be a positive number, got {reductions[0].text}"
             )
+        if not 1.0 / MAX_GEAR_RATIO <= reduction <= MAX_GEAR_RATIO:
+            raise DescriptionError(
+                name,
+                f"mechanicalReduction {reductions[0].text.strip()} is outside [{1.0 / MAX_GEAR_RATIO:g}, "
+                f"{MAX_GEAR_RATIO:g}] (MAX_GEAR_RATIO)",
+            )
         if joint in ratios:
             raise DescriptionError(joint, "the joint has two transmissions")
         ratios[joint] = reduction
@@ -191,14 +228,62 @@ def _gear_ratios(xml: str, joints: dict[str, JointInfo]) -> dict[str, float]:
 
 
 def _read_text(source: str | Path) -> tuple[str, str]:
-    """(URDF text, name for messages) of a path or of URDF text itself."""
+    """(URDF text, name for messages) of a path or of URDF text itself.
+
+    A file is stat'ed before it is opened: only a regular file of at most MAX_URDF_BYTES is read. It is
+    opened with O_NONBLOCK (a FIFO put in its place after the stat opens at once, and the fstat of the
+    opened file refuses it) and read to at most MAX_URDF_BYTES + 1 bytes (a file growing meanwhile).
+    """
     if isinstance(source, str) and source.lstrip().startswith("<"):
+        if len(source) > MAX_URDF_BYTES:
+            raise DescriptionError(
+                "<string>",
+                f"the URDF text has {len(source)} characters, more than MAX_URDF_BYTES = {MAX_URDF_BYTES}",
+            )
         return source, "<string>"
+    check_path_argument(source, "source")
     path = Path(source)
+    name = str(path)
     try:
-        return path.read_text(encoding="utf-8"), str(path)
+        _check_regular(name, os.stat(path))
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as file:
+            _check_regular(name, os.fstat(file.fileno()))
+            data = file.read(MAX_URDF_BYTES + 1)
     except OSError as exc:
-        raise DescriptionError(str(path), f"cannot read the file ({exc.strerror or exc})") from exc
+        raise DescriptionError(name, f"cannot read the file ({exc.strerror or exc})") from exc
+    except ValueError as exc:  # a NUL character in the path
+        raise DescriptionError(name, f"cannot read the file ({exc})") from None
+    if len(data) > MAX_URDF_BYTES:
+        raise DescriptionError(name, f"the file grew past MAX_URDF_BYTES = {MAX_URDF_BYTES} bytes")
+    try:
+        return data.decode("utf-8"), name
+    except UnicodeDecodeError as exc:
+        raise DescriptionError(
+            name,
+            f"the file is not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start}); "
+            "save the URDF as UTF-8",
+        ) from None
+
+
+def check_path_argument(value, argument: str) -> None:
+    """Refuse, naming ``argument``, a path that is neither None, a str nor an os.PathLike giving a str."""
+    if value is None or isinstance(value, str):
+        return
+    if not isinstance(value, os.PathLike) or not isinstance(os.fspath(value), str):
+        raise InvalidArgumentError(
+            argument, f"expected a file path (str or pathlib.Path), got {type(value).__name__}", value
+        )
+
+
+def _check_regular(name: str, status: os.stat_result) -> None:
+    """Refuse anything but a regular file of at most MAX_URDF_BYTES (a FIFO, a device, a directory)."""
+    if not stat.S_ISREG(status.st_mode):
+        raise DescriptionError(name, "not a regular file (a FIFO, a device or a folder is not read)")
+    if status.st_size > MAX_URDF_BYTES:
+        raise DescriptionError(
+            name, f"the file has {status.st_size} bytes, more than MAX_URDF_BYTES = {MAX_URDF_BYTES} (4 MiB)"
+        )
 
 
 def _refuse_dtd(xml: str, name: str) -> None:
@@ -234,8 +319,16 @@ def _parse(xml: str, name: str):
         raise DescriptionError(name, f"the root element is <{root.tag}>, not <robot>")
     import yourdfpy  # imported here: it pulls in trimesh and scipy.spatial (about 1 s)
 
+    logger = logging.getLogger("yourdfpy.urdf")  # the module's logger (a filter on "yourdfpy" misses it)
+    records: list[logging.LogRecord] = []
+
+    def keep(record: logging.LogRecord) -> bool:  # held, not printed
+        records.append(record)
+        return False
+
+    logger.addFilter(keep)
     try:
-        return yourdfpy.URDF.load(
+        urdf = yourdfpy.URDF.load(
             io.BytesIO(xml.encode("utf-8")),
             build_scene_graph=False,
             build_collision_scene_graph=False,
@@ -244,6 +337,14 @@ def _parse(xml: str, name: str):
         )
     except Exception as exc:  # yourdfpy raises a variety of types on malformed elements
         raise DescriptionError(name, f"not a valid URDF ({exc})") from exc
+    finally:
+        logger.removeFilter(keep)
+    errors = [r.getMessage() for r in records if r.levelno >= logging.ERROR]
+    if errors:
+        # lxml refused the text (e.g. elements nested deeper than 256) and yourdfpy read it again in
+        # "recover" mode: what it recovered need not be what Pinocchio reads
+        raise DescriptionError(name, f"the XML parser refused it ({errors[0]})")
+    return urdf
 
 
 def _check_links(urdf, required_links: tuple[str, ...]) -> tuple[str, ...]:
@@ -268,6 +369,11 @@ def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
             raise DescriptionError(info.name, "joint defined more than once")
         if not np.all(np.isfinite(info.origin)):
             raise DescriptionError(info.name, "joint origin is not finite")
+        if float(np.max(np.abs(info.origin[:3, 3]))) > MAX_LENGTH:
+            raise DescriptionError(
+                info.name,
+                f"joint origin {info.origin[:3, 3].tolist()} m is farther than MAX_LENGTH = {MAX_LENGTH:g} m",
+            )
         for role, link_name in (("parent", info.parent), ("child", info.child)):
             if link_name not in links:
                 raise DescriptionError(info.name, f"{role} link '{link_name}' is not defined")
@@ -297,20 +403,39 @@ def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
 
 
 def _check_inertial(link: str, inertial) -> Inertial:
+    """The link's mass properties: mass in (0, MAX_LINK_MASS], COG within MAX_LENGTH, a rigid body's inertia.
+
+    Positive definiteness is decided on the tensor divided by its largest entry (bounded by
+    MAX_LINK_INERTIA before), so no product in the check can overflow or underflow.
+    """
     mass = float(inertial.mass) if inertial.mass is not None else float("nan")
     if not math.isfinite(mass) or mass <= 0.0:
         raise DescriptionError(link, f"mass must be positive and finite, got {mass}")
+    if mass > MAX_LINK_MASS:
+        raise DescriptionError(link, f"mass {mass:g} kg is above MAX_LINK_MASS = {MAX_LINK_MASS:g} kg")
     origin = (
         np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=float)
     )  # URDF default
     inertia_local = np.asarray(inertial.inertia, dtype=float)
     if not np.all(np.isfinite(inertia_local)) or not np.all(np.isfinite(origin)):
         raise DescriptionError(link, "inertia or inertial origin is not finite")
+    if float(np.max(np.abs(origin[:3, 3]))) > MAX_LENGTH:
+        raise DescriptionError(
+            link, f"inertial origin {origin[:3, 3].tolist()} m is farther than MAX_LENGTH = {MAX_LENGTH:g} m"
+        )
+    largest = float(np.max(np.abs(inertia_local)))
+    if largest > MAX_LINK_INERTIA:
+        raise DescriptionError(
+            link,
+            f"an inertia entry of {largest:g} kg m^2 is above MAX_LINK_INERTIA = {MAX_LINK_INERTIA:g} kg m^2",
+        )
+    if largest == 0.0:
+        raise DescriptionError(link, "inertia tensor is not positive definite (all entries are zero)")
     rotation = origin[:3, :3]
     inertia = rotation @ inertia_local @ rotation.T
-    principal = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+    principal = np.linalg.eigvalsh(0.5 * (inertia + inertia.T) / largest) * largest
     scale = max(float(np.max(np.abs(principal))), 1e-300)
-    if principal[0] <= 1e-12 * scale or principal[0] <= 0.0:
+    if not np.all(np.isfinite(principal)) or principal[0] <= 1e-12 * scale or principal[0] <= 0.0:
         raise DescriptionError(
             link, f"inertia tensor is not positive definite (principal moments {principal.tolist()} kg m^2)"
         )
@@ -330,6 +455,8 @@ def _joint_info(joint) -> JointInfo:
         if joint.type == "fixed"
         else np.asarray(joint.axis if joint.axis is not None else (1.0, 0.0, 0.0), dtype=float)
     )
+    if axis.shape != (3,):
+        raise DescriptionError(joint.name, f"joint axis must have 3 numbers, got {np.ravel(axis).tolist()}")
     origin = np.eye(4) if joint.origin is None else np.asarray(joint.origin, dtype=float)
     limit = joint.limit
     lower = -math.inf if limit is None or limit.lower is None else float(limit.lower)
@@ -338,8 +465,43 @@ def _joint_info(joint) -> JointInfo:
     return JointInfo(joint.name, joint.type, joint.parent, joint.child, axis, origin, lower, upper, effort)
 
 
-def _check_axes(joints: dict[str, JointInfo], links: tuple[str, ...], normal: np.ndarray) -> None:
-    """Check every moving joint's axis against the plane normal, in the world frame at the zero pose."""
+def _refuse_fixed_mass(
+    joints: dict[str, JointInfo], links: tuple[str, ...], inertials: dict[str, Inertial]
+) -> None:
+    """Refuse an ``<inertial>`` on the root link or on a link fixed to it: the world has no mass.
+
+    (Pinocchio puts it on the universe, where it counts in the model's mass but never moves.)
+    """
+    by_child = {j.child: j for j in joints.values()}
+    for link in links:
+        if link not in inertials:
+            continue
+        chain, current = [], link
+        while current in by_child and by_child[current].type == "fixed" and len(chain) <= len(links):
+            chain.append(current)
+            current = by_child[current].parent
+        if current not in by_child:  # reached the root through fixed joints only
+            where = "the root link" if link == current else f"fixed to the root link '{current}'"
+            raise DescriptionError(
+                link,
+                f"{where}: it is the world, which has no mass in the model; remove its <inertial> "
+                f"({inertials[link].mass:g} kg)",
+            )
+
+
+def world_axes(description: RobotDescription) -> dict[str, np.ndarray]:
+    """Moving joint → its unit axis in the world frame at the zero pose, (3,)."""
+    rotation = _world_rotations(description.joints, description.links)
+    out = {}
+    for joint in description.joints.values():
+        if joint.type != "fixed":
+            axis = rotation(joint.parent) @ joint.origin[:3, :3] @ joint.axis
+            out[joint.name] = axis / np.linalg.norm(axis)
+    return out
+
+
+def _world_rotations(joints: dict[str, JointInfo], links: tuple[str, ...]):
+    """A function link → (3, 3) rotation of the link frame in the world at the zero pose (memoised)."""
     by_child = {j.child: j for j in joints.values()}
     rotation_of: dict[str, np.ndarray] = {}
 
@@ -356,6 +518,12 @@ def _check_axes(joints: dict[str, JointInfo], links: tuple[str, ...], normal: np
         rotation_of[link] = rot
         return rot
 
+    return world_rotation
+
+
+def _check_axes(joints: dict[str, JointInfo], links: tuple[str, ...], normal: np.ndarray) -> None:
+    """Check every moving joint's axis against the plane normal, in the world frame at the zero pose."""
+    world_rotation = _world_rotations(joints, links)
     for joint in joints.values():
         if joint.type == "fixed":
             continue

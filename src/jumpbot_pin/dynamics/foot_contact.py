@@ -44,7 +44,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector, is_real
+from ..checks import as_coordinates, as_vector, is_real
 from ..errors import InvalidArgumentError, SimulationError
 from .contact_mode import (
     FORCE_TOLERANCE,
@@ -327,7 +327,7 @@ class FloorContacts:
         just reached zero: the modes where it leaves the floor are tried first (where friction admits both
         a slide and a lift, it lifts). Returns the least violating mode when none is consistent.
         """
-        q, v = as_vector(q, 6, "q"), as_vector(v, 6, "v")
+        q, v = as_coordinates(q, 6, "q"), as_vector(v, 6, "v")
         free_acceleration = as_vector(free_acceleration, 6, "free_acceleration")
         minv = pin.computeMinverse(self.model, self.data, q)
         modes = self.candidates(q, v, impact=False)
@@ -343,7 +343,7 @@ class FloorContacts:
         Modes are tried as in :meth:`select` at the velocity level; a mode whose impact would raise the
         kinetic energy is not consistent.
         """
-        q, v_before = as_vector(q, 6, "q"), as_vector(v_before, 6, "v_before")
+        q, v_before = as_coordinates(q, 6, "q"), as_vector(v_before, 6, "v_before")
         minv = pin.computeMinverse(self.model, self.data, q)
         return self._first(self.candidates(q, v_before, impact=True), q, v_before, v_before, minv, True, None)
 

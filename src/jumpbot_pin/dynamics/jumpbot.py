@@ -26,8 +26,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector, finite_result
+from ..checks import as_coordinates, as_vector, finite_result
 from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_description
+from ..description.urdf import check_path_argument, world_axes
 from ..errors import DescriptionError, InvalidArgumentError
 from ..motors import GearedMotors, IdealActuators, make_actuators
 from .contact import TipContact, pad_ground_state
@@ -56,6 +57,19 @@ GRAVITY = float(np.linalg.norm(pin.Model().gravity.linear))
 AIR_JOINTS = ("tip_x", "tip_z", "toe", "ankle", "knee", "hip")
 #: The motor-driven joints, in the order of the torque vector τ = (τ_ankle, τ_knee, τ_hip).
 ACTUATED_JOINTS = ("ankle", "knee", "hip")
+#: The robot's chain: joint → (type, its parent link, its child link, its axis in the world at the zero pose).
+#: None: any name (the virtual links between the world and the foot). Every rotation is about −y, so that
+#: angles are counter-clockwise seen from the robot's right side (robot/jumpbot.urdf's conventions).
+_CHAIN = {
+    "tip_x": ("prismatic", None, None, (1.0, 0.0, 0.0)),
+    "tip_z": ("prismatic", None, None, (0.0, 0.0, 1.0)),
+    "toe": ("revolute", None, "foot", (0.0, -1.0, 0.0)),
+    "ankle": ("revolute", "foot", "shank", (0.0, -1.0, 0.0)),
+    "knee": ("revolute", "shank", "thigh", (0.0, -1.0, 0.0)),
+    "hip": ("revolute", "thigh", "trunk", (0.0, -1.0, 0.0)),
+}
+_CHAIN_TEXT = "world -tip_x-> -tip_z-> -toe-> foot -ankle-> shank -knee-> thigh -hip-> trunk"
+
 #: Named points that can touch the floor, from the foot upwards.
 CONTACT_POINTS = ("foot_tip", "heel", "ankle_point", "knee_point", "hip_point", "trunk_top")
 
@@ -77,6 +91,52 @@ class LinkPose:
     distal: np.ndarray
 
 
+def check_structure(description: RobotDescription) -> None:
+    """Refuse a description that is not the jumping robot's chain (see ``_CHAIN``), naming the joint or link.
+
+    Checked: each joint of the chain exists with its type, parent and child links and world axis (tip_x
+    along +x, tip_z along +z, the four hinges about −y), tip_x hangs from the root link, and each of the
+    four bodies (foot, shank, thigh, trunk) has an ``<inertial>``: URDF allows massless links, but a robot
+    without its thigh's 1.033 kg would load as a lighter robot, silently.
+
+    Raises:
+        DescriptionError: naming the joint or link at fault.
+    """
+    joints = description.joints
+    axes = world_axes(description)
+    children = {joint.child for joint in joints.values()}
+    for name, (kind, parent, child, axis) in _CHAIN.items():
+        joint = joints.get(name)
+        if joint is None:
+            raise DescriptionError(name, f"the robot's joint is missing (its chain: {_CHAIN_TEXT})")
+        if joint.type != kind:
+            raise DescriptionError(name, f"must be a {kind} joint, not {joint.type}")
+        for role, wanted, found in (("parent", parent, joint.parent), ("child", child, joint.child)):
+            if wanted is not None and found != wanted:
+                raise DescriptionError(
+                    name, f"its {role} link is '{found}', the robot's chain needs '{wanted}' ({_CHAIN_TEXT})"
+                )
+        if float(axes[name] @ np.array(axis)) < 1.0 - 1e-9:
+            raise DescriptionError(
+                name,
+                f"its axis is {np.round(axes[name], 6).tolist()} in the world at the zero pose; the robot's "
+                f"needs {list(axis)} (angles counter-clockwise seen from the right side)",
+            )
+    for name, wanted in (("tip_z", joints["tip_x"].child), ("toe", joints["tip_z"].child)):
+        found = joints[name].parent
+        if found != wanted:
+            raise DescriptionError(
+                name, f"its parent link is '{found}', the robot's chain needs '{wanted}' ({_CHAIN_TEXT})"
+            )
+    if joints["tip_x"].parent in children:
+        raise DescriptionError("tip_x", "its parent link must be the root link (the world)")
+    for link in JUMPBOT_LINKS:
+        if link not in description.inertials:
+            raise DescriptionError(
+                link, "one of the robot's four bodies has no <inertial>: give its mass, COG and inertia"
+            )
+
+
 class _JumpbotModel(PlanarModel):
     """Shared part of the air and ground models: link poses and the foot tip."""
 
@@ -92,7 +152,7 @@ class _JumpbotModel(PlanarModel):
 
     def link_poses(self, q) -> dict[str, LinkPose]:
         """Pose of every link: {"foot", "shank", "thigh", "trunk"} → :class:`LinkPose` (world, m, rad)."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         pin.framesForwardKinematics(self.model, self.data, q)
         poses = {}
         for link, fid in self._link_frames.items():
@@ -112,7 +172,7 @@ class _JumpbotModel(PlanarModel):
 
     def contact_points(self, q) -> dict[str, np.ndarray]:
         """World (x, z) of every named point that may touch the floor (see CONTACT_POINTS), m."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         pin.framesForwardKinematics(self.model, self.data, q)
         return {
             name: self.data.oMf[self.model.getFrameId(name)].translation[[0, 2]] + self._offset
@@ -136,7 +196,7 @@ class GroundModel(_JumpbotModel):
 
     def __init__(self, model, actuated, pivot=(0.0, 0.0), name="ground"):
         super().__init__(model, actuated, plane=(0, 2), name=name)
-        self.pivot = as_vector(pivot, 2, "pivot").copy()
+        self.pivot = as_coordinates(pivot, 2, "pivot").copy()
         self.pivot.setflags(write=False)
         self._offset = self.pivot
 
@@ -157,7 +217,7 @@ class GroundModel(_JumpbotModel):
 
     def foot_tip(self, q) -> np.ndarray:
         """World (x, z) of the foot tip: the pivot, (2,), m (checked against q for shape only)."""
-        as_vector(q, self.nq, "q")
+        as_coordinates(q, self.nq, "q")
         return self.pivot.copy()
 
 
@@ -179,6 +239,7 @@ class Jumpbot:
         self, description: RobotDescription, actuators: GearedMotors | IdealActuators | None = None
     ) -> None:
         self.description = description
+        check_structure(description)
         air_pin = build_model(description)
         names = tuple(air_pin.names[i] for i in range(1, air_pin.njoints))
         if names != AIR_JOINTS:
@@ -230,9 +291,9 @@ class Jumpbot:
     @staticmethod
     def air_state(q_ground, v_ground, pivot=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray]:
         """Air-model state (q (6,), v (6,)) of a ground-model state with the tip at ``pivot`` (at rest)."""
-        q_ground = as_vector(q_ground, 4, "q_ground")
+        q_ground = as_coordinates(q_ground, 4, "q_ground")
         v_ground = as_vector(v_ground, 4, "v_ground")
-        pivot = as_vector(pivot, 2, "pivot")
+        pivot = as_coordinates(pivot, 2, "pivot")
         return pad_ground_state(q_ground, v_ground, pivot)
 
     # -- contact (see dynamics/contact.py) -----------------------------------------------------------
@@ -249,7 +310,7 @@ class Jumpbot:
             tau: (3,) motor torques, N m.
             pivot: (2,) where the tip is pinned (does not change the force).
         """
-        q = as_vector(q, 4, "q")
+        q = as_coordinates(q, 4, "q")
         v = as_vector(v, 4, "v")
         tau = as_vector(tau, 3, "tau")
         q_air, v_air = self.air_state(q, v, pivot)
@@ -265,13 +326,13 @@ class Jumpbot:
             q_air: (6,) air coordinates at the impact.
             v_air: (6,) velocities just before it.
         """
-        q_air = as_vector(q_air, 6, "q_air")
+        q_air = as_coordinates(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
         return finite_result(v_air + self._contact.impact(q_air, v_air)[0], "q̇ after the impact", v_air=v_air)
 
     def impact_velocity_change(self, q_air, v_air) -> np.ndarray:
         """Δq̇ of Eq. (2), (6,)."""
-        q_air = as_vector(q_air, 6, "q_air")
+        q_air = as_coordinates(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
         return finite_result(self._contact.impact(q_air, v_air)[0], "Δq̇", v_air=v_air)
 
@@ -280,7 +341,7 @@ class Jumpbot:
 
         From Eq. (2): P = (S H⁻¹ Sᵀ)⁻¹ Δv, so that H Δq̇ = Sᵀ P.
         """
-        q_air = as_vector(q_air, 6, "q_air")
+        q_air = as_coordinates(q_air, 6, "q_air")
         v_air = as_vector(v_air, 6, "v_air")
         return finite_result(self._contact.impact(q_air, v_air)[1], "the impulse", v_air=v_air)
 
@@ -320,6 +381,7 @@ def load(
         DescriptionError: the file is not a valid description of this robot.
         InvalidArgumentError: an unknown actuator kind or a figure out of range.
     """
+    check_path_argument(path, "path")
     description = load_description(path, required_links=JUMPBOT_LINKS)
     motors = make_actuators(
         description,
@@ -355,6 +417,7 @@ def load_planar(
         raise InvalidArgumentError(
             "plane", "expected a pair of two different world axis indices out of 0, 1, 2", plane
         )
+    check_path_argument(path, "path")
     normal = np.cross(np.eye(3)[plane[0]], np.eye(3)[plane[1]])
     description = load_description(path, plane_normal=normal)
     model = build_model(description)

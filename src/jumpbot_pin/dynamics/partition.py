@@ -22,7 +22,11 @@ import numpy as np
 from ..checks import as_real_array, as_vector, finite_result
 from ..errors import InvalidArgumentError
 
-__all__ = ["partition", "PartitionedDynamics", "passive_acceleration"]
+__all__ = ["partition", "PartitionedDynamics", "passive_acceleration", "SYMMETRY_RTOL"]
+
+#: Largest |H_ij − H_ji| accepted, relative to max |H|: round-off of any way of computing H (CRBA, RNEA
+#: columns) is far below it, and a transposed or mistyped block far above.
+SYMMETRY_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,15 @@ def _split(H, C, g, n_passive):
     for name, value in (("H", H), ("C", C), ("g", g)):
         if not np.all(np.isfinite(value)):
             raise InvalidArgumentError(name, "non-finite entries", value)
+    asymmetry = float(np.max(np.abs(H - H.T)))
+    if asymmetry > SYMMETRY_RTOL * float(np.max(np.abs(H))):
+        i, j = np.unravel_index(int(np.argmax(np.abs(H - H.T))), H.shape)
+        raise InvalidArgumentError(
+            "H",
+            f"not symmetric: H[{i}, {j}] - H[{j}, {i}] = {H[i, j] - H[j, i]:.3g}, more than "
+            f"SYMMETRY_RTOL = {SYMMETRY_RTOL:g} of its largest entry (an inertia matrix is symmetric)",
+            H,
+        )
     return H, C, g, int(n_passive)
 
 

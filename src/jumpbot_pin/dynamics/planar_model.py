@@ -5,7 +5,8 @@
     H(q) q̈ + C(q, q̇) + g(q) = τ,
 
 plus the COG, its Jacobian, frame positions and Jacobians, momentum and energy, all in the plane of motion.
-Every method takes plain arrays (q: (nq,), v = q̇: (nv,)) and returns fresh arrays that never share memory
+Every method takes plain arrays (q: (nq,), v = q̇: (nv,); every |q_i| ≤ ``checks.MAX_COORDINATE`` = 1e4 m or
+rad, where the answers keep 12 significant digits) and returns fresh arrays that never share memory
 with Pinocchio's buffers; nothing is cached, so nothing is ever stale.
 
 Plane coordinates: a model moves in the plane spanned by two world axes (``plane=(0, 2)``, the x-z plane,
@@ -29,7 +30,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..checks import as_vector, overflow_error
+from ..checks import MAX_COORDINATE, as_coordinates, as_vector, overflow_error
 from ..errors import InvalidArgumentError
 from .joints import JointLimits, prismatic_below_revolute
 
@@ -160,7 +161,7 @@ class PlanarModel:
 
     def check_q(self, q) -> np.ndarray:
         """``q`` as a float64 (nq,) array; InvalidArgumentError on wrong shape or non-finite entries."""
-        return as_vector(q, self.nq, "q")
+        return as_coordinates(q, self.nq, "q")
 
     def check_v(self, v) -> np.ndarray:
         """``v`` as a float64 (nv,) array; InvalidArgumentError on wrong shape or non-finite entries."""
@@ -180,9 +181,9 @@ class PlanarModel:
             type(q) is np.ndarray
             and q.dtype is _FLOAT64
             and q.shape == self._vector_shape
-            and math.isfinite(sum(q.tolist()))
+            and math.hypot(*q.tolist()) <= MAX_COORDINATE  # finite and within the bound (see checks.py)
         ):
-            q = as_vector(q, self.nq, "q")
+            q = as_coordinates(q, self.nq, "q")
         out = pin.crba(self.model, self.data, q)
         # H is positive semi-definite, |H_ij| <= sqrt(H_ii H_jj): an overflow shows on the diagonal
         if self._bounded_terms or math.isfinite(sum(out.diagonal().tolist())):
@@ -191,7 +192,7 @@ class PlanarModel:
 
     def coriolis(self, q, v) -> np.ndarray:
         """C(q, q̇) of Eq. (1): (nv,) Coriolis and centrifugal generalized forces, N m or N."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         out = pin.nonLinearEffects(self._model_no_gravity, self._data_no_gravity, q, v)
         if math.isfinite(sum(out.tolist())):
@@ -200,7 +201,7 @@ class PlanarModel:
 
     def gravity(self, q) -> np.ndarray:
         """g(q) of Eq. (1): (nv,) generalized gravity forces, N m or N (= ∂V/∂q)."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         out = pin.computeGeneralizedGravity(self.model, self.data, q)
         if self._bounded_terms or math.isfinite(sum(out.tolist())):
             return out
@@ -214,13 +215,18 @@ class PlanarModel:
             v: (nv,) velocities.
             tau: (n_act,) motor torques in the order of ``actuated_joint_names``, N m.
         """
-        if self._all_actuated and _plain(q, v, tau, self._vector_shape):
-            # Fast path: native float64 vectors of the right shape; finiteness is checked on the result
-            # (NaN and inf propagate through ABA), and the full checks run only when it is not finite.
+        if (
+            self._all_actuated
+            and _plain(q, v, tau, self._vector_shape)
+            and math.hypot(*q.tolist()) <= MAX_COORDINATE
+        ):
+            # Fast path: native float64 vectors of the right shape, q within its bound; finiteness of v and
+            # tau is checked on the result (NaN and inf propagate through ABA), and the full checks run only
+            # when it is not finite.
             out = pin.aba(self.model, self.data, q, v, tau)
             if math.isfinite(sum(out.tolist())):
                 return out
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         tau = as_vector(tau, self._n_act, "tau")
         full = np.zeros(self.nv)
@@ -232,11 +238,11 @@ class PlanarModel:
 
     def inverse_dynamics(self, q, v, a) -> np.ndarray:
         """Generalized forces H q̈ + C + g needed for the acceleration ``a``, by RNEA; (nv,)."""
-        if _plain(q, v, a, self._vector_shape):
+        if _plain(q, v, a, self._vector_shape) and math.hypot(*q.tolist()) <= MAX_COORDINATE:
             out = pin.rnea(self.model, self.data, q, v, a)  # fast path, as in forward_dynamics
             if math.isfinite(sum(out.tolist())):
                 return out
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
         out = pin.rnea(self.model, self.data, q, v, a)
@@ -247,7 +253,7 @@ class PlanarModel:
     # -- centre of gravity -------------------------------------------------------------------------------
     def com(self, q) -> np.ndarray:
         """COG position in the plane, (2,), m."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         out = self._plane(pin.centerOfMass(self.model, self.data, q, False))
         if math.isfinite(sum(out.tolist())):
             return out
@@ -255,12 +261,12 @@ class PlanarModel:
 
     def com_jacobian(self, q) -> np.ndarray:
         """Jacobian of the COG position in the plane, (2, nv): ṗ_COG = J_COG q̇."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         return self._plane(pin.jacobianCenterOfMass(self.model, self.data, q, False))
 
     def com_velocity(self, q, v) -> np.ndarray:
         """COG velocity in the plane, (2,), m/s."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         pin.centerOfMass(self.model, self.data, q, v, False)
         out = self._plane(np.array(self.data.vcom[0]))
@@ -270,7 +276,7 @@ class PlanarModel:
 
     def com_acceleration(self, q, v, a) -> np.ndarray:
         """COG acceleration in the plane for the coordinate acceleration ``a``, (2,), m/s²."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         a = as_vector(a, self.nv, "a")
         pin.centerOfMass(self.model, self.data, q, v, a, False)
@@ -283,21 +289,21 @@ class PlanarModel:
     def frame_position(self, frame: str, q) -> np.ndarray:
         """Position of a named frame's origin in the plane, (2,), m."""
         fid = self.frame_id(frame)
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         pin.forwardKinematics(self.model, self.data, q)
         return self._plane(pin.updateFramePlacement(self.model, self.data, fid).translation)
 
     def frame_jacobian(self, frame: str, q) -> np.ndarray:
         """Jacobian of a frame origin's position in the plane, (2, nv) (world-aligned axes)."""
         fid = self.frame_id(frame)
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         jac = pin.computeFrameJacobian(self.model, self.data, q, fid, _LWA)
         return self._plane(jac[:3])
 
     def frame_velocity(self, frame: str, q, v) -> np.ndarray:
         """Velocity of a frame origin in the plane, (2,), m/s."""
         fid = self.frame_id(frame)
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         pin.forwardKinematics(self.model, self.data, q, v)
         out = self._plane(pin.getFrameVelocity(self.model, self.data, fid, _LWA).linear)
@@ -308,7 +314,7 @@ class PlanarModel:
     def frame_drift(self, frame: str, q, v) -> np.ndarray:
         """J̇ q̇ of a frame origin in the plane, (2,), m/s² (its acceleration when q̈ = 0)."""
         fid = self.frame_id(frame)
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         pin.forwardKinematics(self.model, self.data, q, v, np.zeros(self.nv))
         out = self._plane(pin.getFrameClassicalAcceleration(self.model, self.data, fid, _LWA).linear)
@@ -322,7 +328,7 @@ class PlanarModel:
         Measured from the frame's zero-pose orientation: the angle of the rotation R(q) R(0)ᵀ.
         """
         fid = self.frame_id(frame)
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         return self._rotation_angle(fid, q)
 
     def _rotation_angle(self, fid: int, q: np.ndarray) -> float:
@@ -336,7 +342,7 @@ class PlanarModel:
     # -- momentum and energy -----------------------------------------------------------------------------
     def centroidal_angular_momentum(self, q, v) -> float:
         """Angular momentum about the COG, scalar about the plane normal (counter-clockwise), kg m²/s."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         h = pin.computeCentroidalMomentum(self.model, self.data, q, v)
         out = float(np.asarray(h.angular) @ self.normal)
@@ -350,7 +356,7 @@ class PlanarModel:
         p: linear momentum (kg m/s) along the two plane axes; L_COG: angular momentum about the COG
         (counter-clockwise about the plane normal, kg m²/s).
         """
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         ag = pin.computeCentroidalMap(self.model, self.data, q)
         out = np.empty((3, self.nv))
         out[0] = ag[self.plane[0]]
@@ -363,7 +369,7 @@ class PlanarModel:
 
         (``pin.computeKineticEnergy`` gives the links' energy only; the rotor term is added here.)
         """
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         v = as_vector(v, self.nv, "v")
         with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below
             rotors = 0.5 * float(self.model.armature @ (v * v))
@@ -374,7 +380,7 @@ class PlanarModel:
 
     def potential_energy(self, q) -> float:
         """Gravitational potential energy M g z_COG (zero at z = 0 for gravity along −z), J."""
-        q = as_vector(q, self.nq, "q")
+        q = as_coordinates(q, self.nq, "q")
         out = float(pin.computePotentialEnergy(self.model, self.data, q))
         if math.isfinite(out):
             return out

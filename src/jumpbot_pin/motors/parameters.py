@@ -11,14 +11,41 @@ import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..checks import is_real
 from ..errors import InvalidArgumentError
 
-__all__ = ["DCMotor", "ActuatorParameters", "RE40_FILE", "load_actuator_parameters"]
+__all__ = [
+    "DCMotor",
+    "ActuatorParameters",
+    "MAX_CURRENT_LIMIT",
+    "MAX_SUPPLY_VOLTAGE",
+    "RE40_FILE",
+    "load_actuator_parameters",
+]
 
 #: The shipped parameter file of the RE 40 actuators.
 RE40_FILE = Path(__file__).resolve().parent / "re40.toml"
 
 _RPM = 2.0 * math.pi / 60.0
+
+#: Largest supply voltage accepted, V (a motor datasheet's range ends far below; beyond, the envelope's
+#: no-load speeds and powers leave any physical meaning).
+MAX_SUPPLY_VOLTAGE = 1e4
+#: Largest amplifier current limit accepted, A.
+MAX_CURRENT_LIMIT = 1e4
+
+
+def _real(value) -> float | None:
+    """``value`` as a float when it is a real number (int, float, numpy real; not a bool), else None.
+
+    An int too large for a float is None too.
+    """
+    if not is_real(value):
+        return None
+    try:
+        return float(value)
+    except OverflowError:
+        return None
 
 
 @dataclass(frozen=True)
@@ -75,19 +102,23 @@ class ActuatorParameters:
     ambient_temperature: float = 25.0
 
     def __post_init__(self) -> None:
-        checks = {
-            "gear_ratio": self.gear_ratio > 0,
-            "gear_efficiency": 0 < self.gear_efficiency <= 1,
-            "supply_voltage": self.supply_voltage > 0,
-            "current_limit": self.current_limit > 0,
-            "viscous_friction": self.viscous_friction >= 0,
-            "coulomb_friction": self.coulomb_friction >= 0,
-            "ambient_temperature": self.ambient_temperature > -273.15,
+        """Each figure must be a real number (not a bool or a string) in its range; stored as a float."""
+        ranges = {
+            "gear_ratio": (lambda x: x > 0, "a positive number"),
+            "gear_efficiency": (lambda x: 0 < x <= 1, "a number in (0, 1]"),
+            "supply_voltage": (lambda x: 0 < x <= MAX_SUPPLY_VOLTAGE, f"in (0, {MAX_SUPPLY_VOLTAGE:g}] V"),
+            "current_limit": (lambda x: 0 < x <= MAX_CURRENT_LIMIT, f"in (0, {MAX_CURRENT_LIMIT:g}] A"),
+            "viscous_friction": (lambda x: x >= 0, "a non-negative number"),
+            "coulomb_friction": (lambda x: x >= 0, "a non-negative number"),
+            "ambient_temperature": (lambda x: x > -273.15, "above -273.15 °C"),
         }
-        for name, ok in checks.items():
+        for name, (ok, wanted) in ranges.items():
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and ok):
-                raise InvalidArgumentError(name, "out of range for an actuator", value)
+            number = _real(value)
+            if number is None or not math.isfinite(number) or not ok(number):
+                shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:37] + "..."
+                raise InvalidArgumentError(name, f"expected {wanted} for an actuator, got {shown}", value)
+            object.__setattr__(self, name, number)
 
     def with_changes(self, **changes) -> ActuatorParameters:
         """A copy with some figures changed (``supply_voltage=24.0``, ...); None values are ignored."""
