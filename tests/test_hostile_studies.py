@@ -58,6 +58,9 @@ def _one_line(capsys) -> str:
 # -- 6, 24: every count and seed bounded when the options are parsed ----------------------------------------
 
 
+TRIALS_CAP = "a number of trials <= 1,000,000, got"
+
+
 def _cap(argv: list[str], capsys) -> str:
     """``argv`` refused by the parser itself (exit 2, one line): nothing runs on the old code either."""
     with pytest.raises(SystemExit) as info:
@@ -73,9 +76,9 @@ def _max_workers() -> int:
 @pytest.mark.parametrize(
     "argv, option, needle",
     [
-        (["robustness", "--samples", "9" * 20, "--workers", "0"], "--samples", "<= 1,000,000 trials"),
-        (["robustness", "--samples", "1000001"], "--samples", "<= 1,000,000 trials"),
-        (["sweep", "gear_ratio=8", "--samples", "9" * 20], "--samples", "<= 1,000,000 trials"),
+        (["robustness", "--samples", "9" * 20, "--workers", "0"], "--samples", TRIALS_CAP),
+        (["robustness", "--samples", "1000001"], "--samples", TRIALS_CAP),
+        (["sweep", "gear_ratio=8", "--samples", "9" * 20], "--samples", TRIALS_CAP),
         (["robustness", "--seed", str(2**64)], "--seed", "<= 2**64 - 1"),
         (["sweep", "gear_ratio=8", "--seed", str(2**64)], "--seed", "<= 2**64 - 1"),
         (["jump", "--replay", str(2**64)], "--replay", "<= 2**64 - 1"),

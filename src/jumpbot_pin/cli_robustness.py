@@ -57,7 +57,7 @@ def _short(text: str) -> str:
     return text if len(text) <= 40 else f"{text[:24]}... ({len(text)} characters)"
 
 
-def whole_number(what: str = "a whole number", maximum: int | None = None, unit: str = ""):
+def whole_number(what: str = "a whole number", maximum: int | None = None):
     """An argparse type: an int 0 … ``maximum``, the error naming ``what`` ("a seed", …) and the bound.
 
     A seed (``what == "a seed"``) is bounded by :data:`MAX_SEED` unless ``maximum`` says otherwise.
@@ -73,7 +73,7 @@ def whole_number(what: str = "a whole number", maximum: int | None = None, unit:
         if value < 0:
             raise argparse.ArgumentTypeError(f"expected {what} >= 0, got {_short(text)}")
         if maximum is not None and value > maximum:
-            bound = "2**64 - 1 (numpy seeds are 64-bit)" if maximum == MAX_SEED else f"{maximum:,}{unit}"
+            bound = "2**64 - 1 (numpy seeds are 64-bit)" if maximum == MAX_SEED else f"{maximum:,}"
             raise argparse.ArgumentTypeError(f"expected {what} <= {bound}, got {_short(text)}")
         return value
 
@@ -92,7 +92,7 @@ def _workers(text: str) -> int:
     return value
 
 
-_samples = whole_number("a number of trials", MAX_SAMPLES, " trials")
+_samples = whole_number("a number of trials", MAX_SAMPLES)
 
 
 def _add_engine_arguments(p) -> None:
