@@ -35,7 +35,10 @@ def test_a_run_writes_one_consistent_set(done, tmp_path):
     summary = json.loads((done / "summary.json").read_text())
     run_id = summary["run_id"]
     assert (done / "trajectory.csv").read_text().startswith(f"# run_id: {run_id}\n")
-    assert sorted(p.name for p in done.iterdir()) == ["summary.json", "trajectory.csv", "trajectory.npz"]
+    assert sorted(p.name for p in done.iterdir()) == [
+        ".jumpbot-run", "summary.json", "trajectory.csv", "trajectory.npz"
+    ]
+    assert json.loads((done / ".jumpbot-run").read_text())["run_id"] == run_id
     assert _leftovers(tmp_path) == []  # no staging folder, no lock
 
 
@@ -107,12 +110,13 @@ def test_an_html_file_outside_the_folder_carries_the_run_id(tmp_path):
 def test_commit_replaces_the_whole_previous_set(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
+    (out / ".jumpbot-run").write_text('{"program": "jumpbot", "command": "jump", "run_id": "old"}')
     (out / "stale.png").write_text("from an older run")
     with OutputFolder(out) as folder:
         (folder.path / "summary.json").write_text("{}")
         assert (out / "stale.png").exists()  # nothing moves before the commit
         folder.commit()
-    assert sorted(p.name for p in out.iterdir()) == ["summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".jumpbot-run", "summary.json"]
 
 
 def test_an_output_folder_that_is_a_file_is_refused(tmp_path):
@@ -186,7 +190,7 @@ def test_the_swap_is_one_exchange_and_the_folder_keeps_the_usual_permissions(don
         folder.commit()
     assert len(exchanges) == 1 and exchanges[0][1] == done
     assert done.stat().st_ino != old_inode and (done.stat().st_mode & 0o777) == 0o777 & ~_umask()
-    assert sorted(p.name for p in done.iterdir()) == ["summary.json"]
+    assert sorted(p.name for p in done.iterdir()) == [".jumpbot-run", "summary.json"]
 
 
 def _umask() -> int:

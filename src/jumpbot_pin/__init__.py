@@ -9,33 +9,6 @@ Quick start::
 """
 
 from . import compat
-from .control import (
-    JointPD,
-    JumpController,
-    JumpMode,
-    LandingSettings,
-    PartitionedComputedTorque,
-    TrackingGains,
-)
-from .description import DEFAULT_URDF, JUMPBOT_LINKS, RobotDescription, load_description
-from .dynamics import (
-    ACTUATED_JOINTS,
-    AIR_JOINTS,
-    CONTACT_POINTS,
-    AirModel,
-    GroundModel,
-    JointLimits,
-    Jumpbot,
-    LinkPose,
-    PartitionedDynamics,
-    Phase,
-    PlanarModel,
-    load,
-    load_planar,
-    partition,
-    partition_terms,
-    passive_acceleration,
-)
 from .errors import (
     DescriptionError,
     InfeasibleJumpError,
@@ -46,11 +19,66 @@ from .errors import (
     SimulationError,
     ViewerError,
 )
-from .jump import JumpMetrics, JumpOutcome, run_jump
-from .planning import JumpTarget, PushOffPlan, plan_push_off
-from .simulation import Event, EventKind, SimulationResult, simulate
 
 compat.install()
+
+#: public name → the subpackage that holds it. They are imported on first use (PEP 562), so that
+#: ``import jumpbot_pin`` (and the ``jumpbot`` command's start, where Ctrl-C must already be handled) does
+#: not wait for Pinocchio; ``from jumpbot_pin import load`` imports what it needs.
+_LAZY = {
+    **dict.fromkeys(
+        (
+            "JointPD",
+            "JumpController",
+            "JumpMode",
+            "LandingSettings",
+            "PartitionedComputedTorque",
+            "TrackingGains",
+        ),
+        "control",
+    ),
+    **dict.fromkeys(("DEFAULT_URDF", "JUMPBOT_LINKS", "RobotDescription", "load_description"), "description"),
+    **dict.fromkeys(
+        (
+            "ACTUATED_JOINTS",
+            "AIR_JOINTS",
+            "CONTACT_POINTS",
+            "AirModel",
+            "GroundModel",
+            "JointLimits",
+            "Jumpbot",
+            "LinkPose",
+            "PartitionedDynamics",
+            "Phase",
+            "PlanarModel",
+            "load",
+            "load_planar",
+            "partition",
+            "partition_terms",
+            "passive_acceleration",
+        ),
+        "dynamics",
+    ),
+    **dict.fromkeys(("JumpMetrics", "JumpOutcome", "run_jump"), "jump"),
+    **dict.fromkeys(("JumpTarget", "PushOffPlan", "plan_push_off"), "planning"),
+    **dict.fromkeys(("Event", "EventKind", "SimulationResult", "simulate"), "simulation"),
+}
+
+
+def __getattr__(name: str):
+    """Import a public name's subpackage on first use (PEP 562)."""
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
+
 
 __version__ = "0.3.0"
 

@@ -235,12 +235,59 @@ def get_argument_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    Ctrl-C at any point once this runs is one line on stderr and exit 130, with every output folder as it
+    was (:mod:`jumpbot_pin.interrupt` remembers the signal even where a library swallowed it).
+    """
+    from .interrupt import InterruptGuard
+
+    with InterruptGuard() as guard:
+        try:
+            try:
+                return _main(argv)
+            except Exception:
+                # After a Ctrl-C that a library swallowed (trimesh's imports catch BaseException and leave
+                # a placeholder that fails later), whatever fails next is the interrupt's consequence.
+                if guard.interrupted:
+                    raise KeyboardInterrupt from None
+                raise
+        except KeyboardInterrupt:
+            args = _parsed.get("args")
+            if args is not None and getattr(args, "command", None) in ("robustness", "sweep"):
+                print(f"jumpbot: interrupted; the rows so far are in {args.out}: --resume", file=sys.stderr)
+            else:
+                print("jumpbot: interrupted; the output folder is as it was", file=sys.stderr)
+            if argv is None:  # the command itself, not a call from Python: see _exit_interrupted
+                _exit_interrupted()
+            return 130
+
+
+def _exit_interrupted() -> None:
+    """End the process with status 130 now (everything of ours is already cleaned up).
+
+    CPython 3.11 remembers a KeyboardInterrupt that went through code run by ``PyRun_*`` (Pinocchio's import
+    does so) even when it was caught later, and then ends the process by SIGINT (status -2) instead of the
+    status returned; ``os._exit`` after flushing gives the 130 a shell expects.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(130)
+
+
+#: the arguments of the command being run (for the interrupt message)
+_parsed: dict = {}
+
+
+def _main(argv) -> int:
+    """Parse and dispatch; the return value is the exit code (Ctrl-C propagates to :func:`main`)."""
+    _parsed.clear()
     parser = get_argument_parser()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse already printed a one-line usage error
         return int(exc.code) if isinstance(exc.code, int) else 2
+    _parsed["args"] = args
     engine = os.environ.get("JUMPBOT_ENGINE")
     if engine and engine not in ENGINE_CHOICES:  # (before any folder: a study's trials would all fail)
         print(f"jumpbot: error: $JUMPBOT_ENGINE: expected one of {ENGINE_CHOICES}, got {engine!r}",
@@ -261,38 +308,60 @@ def main(argv: list[str] | None = None) -> int:
             return run_robustness(args) if args.command == "robustness" else run_sweep(args)
         return _jump(args)
     except InfeasibleJumpError as exc:
+        _raise_if_interrupted()
         hint = ""
         if args.command in ("jump", "plan"):  # beyond the quintic family: the optimiser may find it
             hint = " (the optimiser finds higher jumps beyond this motion family: jumpbot optimize)"
         print(f"jumpbot: infeasible jump: {exc}{hint}", file=sys.stderr)
         return 1
     except InvalidArgumentError as exc:
+        _raise_if_interrupted()
         option = "--" + exc.argument.replace("push_off_duration", "duration").replace("_", "-")
         print(f"jumpbot: error: {option}: {exc.problem}", file=sys.stderr)
         return 2
     except JumpbotError as exc:
+        _raise_if_interrupted()  # e.g. IPOPT's User_Requested_Stop after Ctrl-C: an interrupt, not a failure
         print(f"jumpbot: {exc}", file=sys.stderr)
         return 1
     except OSError as exc:
+        _raise_if_interrupted()
         print(f"jumpbot: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        if args.command in ("robustness", "sweep"):
-            print(f"jumpbot: interrupted; the rows so far are in {args.out}: --resume", file=sys.stderr)
-        else:
-            print("jumpbot: interrupted; the output folder is as it was", file=sys.stderr)
-        return 130
+
+
+def _raise_if_interrupted() -> None:
+    from .interrupt import raise_if_interrupted
+
+    raise_if_interrupted()
 
 
 def _target(args):
+    """The JumpTarget of ``--height`` / ``--takeoff-velocity``, ``--duration``, ``--rise``.
+
+    A figure out of range is refused naming the option the user gave (a take-off velocity is checked as
+    the height it means, h = v² / 2g, and reported as a velocity).
+    """
     from .dynamics.jumpbot import GRAVITY
-    from .planning.target import JumpTarget
+    from .planning.target import TARGET_BOUNDS, JumpTarget
 
     if args.takeoff_velocity is not None:
+        low, high = (math.sqrt(2 * GRAVITY * h) for h in TARGET_BOUNDS["height"])
+        if not low <= args.takeoff_velocity <= high:
+            raise InvalidArgumentError(
+                "takeoff_velocity",
+                f"expected a number in [{low:.3g}, {high:.3g}] m/s, got {args.takeoff_velocity:g}",
+                args.takeoff_velocity,
+            )
         height = args.takeoff_velocity**2 / (2 * GRAVITY)
     else:
         height = 0.10 if args.height is None else args.height
-    return JumpTarget(height=height, push_off_duration=args.duration, rise=args.rise)
+    try:
+        return JumpTarget(height=height, push_off_duration=args.duration, rise=args.rise)
+    except InvalidArgumentError as exc:
+        if exc.argument == "step":  # the table's step is not an option: the push-off is what is too long
+            which = "push_off_duration" if args.duration is not None else "height"
+            raise InvalidArgumentError(which, exc.problem, exc.value) from None
+        raise
 
 
 def _model(args) -> int:
@@ -357,7 +426,8 @@ def _jump(args) -> int:
 
     out: Path = args.out
     html: Path | None = args.html
-    with OutputFolder(out, extra=[html] if html is not None else []) as folder:  # checked and locked
+    extra = [html] if html is not None else []
+    with OutputFolder(out, extra=extra, command="jump") as folder:  # checked and locked
         if args.finish != "flat" and (args.controller == "robust" or args.replay is not None):
             raise InvalidArgumentError("finish", "the robust controller and --replay land flat", 1)
         if args.perturbation is not None and args.replay is None:

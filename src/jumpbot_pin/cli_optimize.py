@@ -82,7 +82,8 @@ def run_optimize(args, load_robot) -> int:
         raise InvalidArgumentError("height", "--height is for --objective height", args.height)
     if args.distance is not None and args.objective != "distance":
         raise InvalidArgumentError("distance", "--distance is for --objective distance", args.distance)
-    with OutputFolder(args.out, extra=[args.html] if args.html is not None else []) as folder:
+    extra = [args.html] if args.html is not None else []
+    with OutputFolder(args.out, extra=extra, command="optimize") as folder:
         robot = load_robot(args)
         plan = problem = None
         if args.plan is not None:

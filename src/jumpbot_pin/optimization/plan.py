@@ -10,6 +10,12 @@ per phase at equal steps, what :class:`~jumpbot_pin.control.plan_tracking.PlanTr
 from __future__ import annotations
 
 import json
+import math
+import os
+import stat
+import struct
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,10 +24,132 @@ import numpy as np
 from ..errors import InvalidArgumentError
 from ..planning.polynomials import HermiteTable
 
-__all__ = ["PHASES", "OptimalPlan", "SolveReport"]
+__all__ = ["MAX_PLAN_BYTES", "PHASES", "OptimalPlan", "SolveReport"]
 
 #: The plan's phases, in order.
 PHASES = ("push_off", "flight", "landing")
+
+#: Largest plan file read, bytes (on disk, and its members once inflated); a plan of the finest grid the
+#: optimiser accepts is well under 1 MiB.
+MAX_PLAN_BYTES = 64 * 2**20
+
+_ZIP_ERRORS = (zipfile.BadZipFile, zlib.error, struct.error)
+_NODE_SHAPES = {"t": (), "q": (6,), "v": (6,), "tau": (3,), "tip_force": (2,), "heel_force": ()}
+_MEMBERS = {*_NODE_SHAPES, "durations", "phase", "_meta"} | {f"reference_{name}" for name in PHASES}
+_REPORT_TYPES = {
+    "status": str,
+    "success": bool,
+    "iterations": int,
+    "solve_time": float,
+    "build_time": float,
+    "violation": float,
+    "objective": float,
+    "variables": int,
+    "constraints": int,
+}
+
+
+class _PlanFileError(Exception):
+    """What is wrong with a plan file (turned into an InvalidArgumentError by OptimalPlan.load)."""
+
+
+def _read_plan_file(path: Path) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays and the JSON header of a plan file, its size and directory checked first."""
+    info = os.stat(path)
+    if not stat.S_ISREG(info.st_mode):
+        raise _PlanFileError("not a regular file")
+    if info.st_size > MAX_PLAN_BYTES:
+        raise _PlanFileError(f"{info.st_size} bytes, more than the {MAX_PLAN_BYTES} a plan can have")
+    with zipfile.ZipFile(path) as archive:
+        entries = archive.infolist()
+        names = [entry.filename.removesuffix(".npy") for entry in entries]
+        if set(names) != _MEMBERS or len(names) != len(_MEMBERS):
+            missing, unknown = sorted(_MEMBERS - set(names)), sorted(set(names) - _MEMBERS)
+            raise _PlanFileError(f"its members are not a plan's (missing {missing}, unknown {unknown})")
+        if sum(entry.file_size for entry in entries) > MAX_PLAN_BYTES:
+            raise _PlanFileError(f"its members declare more than {MAX_PLAN_BYTES} bytes")
+    with np.load(path, allow_pickle=False) as data:
+        arrays = {name: np.array(data[name]) for name in data.files}
+    raw = arrays.pop("_meta")
+    if raw.dtype != np.uint8 or raw.ndim != 1:
+        raise _PlanFileError("its header is not JSON bytes")
+    meta = json.loads(raw.tobytes().decode("utf-8"))
+    if not isinstance(meta, dict):
+        raise _PlanFileError("its header is not a JSON object")
+    return arrays, meta
+
+
+def _finite_float(meta: dict, key: str) -> float:
+    value = meta.get(key)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+        raise _PlanFileError(f"header field {key!r} is not a finite number: {str(value)[:40]}")
+    return float(value)
+
+
+def _plan_from_arrays(cls, arrays: dict[str, np.ndarray], meta: dict):
+    """Check every array and header field of a plan file; the OptimalPlan they describe."""
+    for name, array in arrays.items():
+        if array.dtype.kind not in ("f", "i", "u"):
+            raise _PlanFileError(f"member {name!r} holds {array.dtype}, not numbers")
+    t = arrays["t"]
+    if t.ndim != 1 or t.size < 2:
+        raise _PlanFileError(f"member 't' has shape {t.shape}, not (N,) with N >= 2")
+    n = t.size
+    for name, tail in _NODE_SHAPES.items():
+        if arrays[name].shape != (n, *tail):
+            raise _PlanFileError(f"member {name!r} has shape {arrays[name].shape}, not {(n, *tail)}")
+    if arrays["phase"].shape != (n,) or arrays["phase"].dtype.kind not in ("i", "u"):
+        raise _PlanFileError(f"member 'phase' has shape {arrays['phase'].shape}, not ({n},) integers")
+    if arrays["phase"].min() < 0 or arrays["phase"].max() >= len(PHASES):
+        raise _PlanFileError(f"member 'phase' holds values outside 0..{len(PHASES) - 1}")
+    if arrays["durations"].shape != (3,):
+        raise _PlanFileError(f"member 'durations' has shape {arrays['durations'].shape}, not (3,)")
+    for name, array in arrays.items():
+        if not np.isfinite(array).all():
+            raise _PlanFileError(f"member {name!r} holds non-finite values")
+    if np.any(np.diff(t) < 0):
+        raise _PlanFileError("its node times decrease")
+    if np.any(arrays["durations"] <= 0):
+        raise _PlanFileError("a phase duration is not positive")
+    reference = {}
+    for name in PHASES:
+        table = arrays.pop(f"reference_{name}").astype(float)
+        if table.ndim != 2 or table.shape[1] != 13 or table.shape[0] < 2:
+            raise _PlanFileError(f"member 'reference_{name}' has shape {table.shape}, not (M, 13), M >= 2")
+        if np.any(np.diff(table[:, 0]) <= 0):
+            raise _PlanFileError(f"member 'reference_{name}' has times that do not increase")
+        reference[name] = (table[:, 0], table[:, 1:5], table[:, 5:9], table[:, 9:13])
+    phase = np.array([PHASES[int(k)] for k in arrays.pop("phase")])
+    objective, actuators = meta.get("objective"), meta.get("actuators")
+    if objective not in ("height", "distance"):
+        raise _PlanFileError(f"header field 'objective' is {str(objective)[:40]!r}, not height or distance")
+    if actuators not in ("ideal", "re40"):
+        raise _PlanFileError(f"header field 'actuators' is {str(actuators)[:40]!r}, not ideal or re40")
+    report = meta.get("report")
+    if not isinstance(report, dict) or set(report) != set(_REPORT_TYPES):
+        raise _PlanFileError("header field 'report' is not a solve report")
+    for key, kind in _REPORT_TYPES.items():
+        value = report[key]
+        ok = isinstance(value, kind) and not (kind is not bool and isinstance(value, bool))
+        if kind is float:
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool)  # (NaN: no solution figure)
+        if not ok:
+            raise _PlanFileError(f"report field {key!r} is not {kind.__name__}: {str(value)[:40]}")
+    settings = meta.get("settings", {})
+    if not isinstance(settings, dict):
+        raise _PlanFileError("header field 'settings' is not an object")
+    floats = {k: arrays[k].astype(float) for k in arrays}
+    return cls(
+        objective=objective,
+        actuators=actuators,
+        phase=phase,
+        apex=_finite_float(meta, "apex"),
+        distance=_finite_float(meta, "distance"),
+        report=SolveReport(**report),
+        reference=reference,
+        settings=settings,
+        **floats,
+    )
 
 
 @dataclass(frozen=True)
@@ -151,29 +279,27 @@ class OptimalPlan:
 
     @classmethod
     def load(cls, path: str | Path) -> OptimalPlan:
-        """Read a plan written by :meth:`save` (InvalidArgumentError for anything else)."""
+        """Read a plan written by :meth:`save`, strictly (InvalidArgumentError naming the problem otherwise).
+
+        The file must be a regular file of at most :data:`MAX_PLAN_BYTES`; its zip directory is checked
+        (known members, declared sizes) before anything is inflated; a damaged archive (a truncated file, a
+        flipped bit: the members' CRC) is refused; then every array is checked — shapes against the node
+        count, finite values, node times non-decreasing, known phases, references on increasing times —
+        and the header's fields and types.
+        """
+        path = Path(path)
         try:
-            with np.load(Path(path), allow_pickle=False) as data:
-                meta = json.loads(bytes(data["_meta"]).decode())
-                arrays = {k: np.array(data[k]) for k in data.files if k != "_meta"}
-            reference = {}
-            for name in PHASES:
-                table = arrays.pop(f"reference_{name}")
-                reference[name] = (table[:, 0], table[:, 1:5], table[:, 5:9], table[:, 9:13])
-            phase = np.array([PHASES[int(k)] for k in arrays.pop("phase")])
-            return cls(
-                objective=meta["objective"],
-                actuators=meta["actuators"],
-                phase=phase,
-                apex=float(meta["apex"]),
-                distance=float(meta["distance"]),
-                report=SolveReport(**meta["report"]),
-                reference=reference,
-                settings=meta["settings"],
-                **arrays,
-            )
-        except (OSError, ValueError, KeyError, TypeError, IndexError) as exc:
-            raise InvalidArgumentError("path", f"not a saved plan: {exc}", str(path)) from exc
+            arrays, meta = _read_plan_file(path)
+            return _plan_from_arrays(cls, arrays, meta)
+        except _PlanFileError as exc:
+            raise InvalidArgumentError("path", f"not a saved plan: {exc}", str(path)) from None
+        except RecursionError:
+            raise InvalidArgumentError(
+                "path", "not a saved plan: its header nests too deep", str(path)
+            ) from None
+        except (OSError, EOFError, ValueError, KeyError, TypeError, IndexError, *_ZIP_ERRORS) as exc:
+            problem = f"{type(exc).__name__}: {str(exc)[:160]}"
+            raise InvalidArgumentError("path", f"not a saved plan ({problem})", str(path)) from None
 
     def to_csv(self, path: str | Path) -> Path:
         """The node rows as CSV: t, phase, q1..q6, v1..v6, tau1..3, Fx, Fz, Fz_heel."""

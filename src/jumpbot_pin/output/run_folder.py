@@ -12,6 +12,17 @@ ends, however it ends. Every run has a ``run_id`` that all its files carry.
 
 A file outside the folder (``--html elsewhere.html``) is staged beside its target and moved into place by
 the same commit.
+
+Nothing that is not ours is destroyed. Every committed folder holds a marker, ``.jumpbot-run`` (JSON: the
+program, the command and the run id); an existing target is replaced only when it is empty or one of our
+outputs: it carries that marker, or (folders of release 0.3, written before the marker) it holds nothing but
+regular files with the names the command writes, ``summary.json`` with a ``run_id`` among them. Anything else
+— a folder of the user's, a study folder, a symbolic link, a device — is refused before the run starts, and
+checked again at the swap: a folder that changed meanwhile is swapped back and refused. An extra file
+(``--html``) is replaced only when it is a regular file that is empty or a page this program wrote (its
+``<title>`` begins with ``jumpbot``); inside the output folder it must be an ``.html`` file whose name is none
+of the run's own files. The only things ever deleted are our staging folders and, after a swap, the previous
+set that the checks recognised as ours.
 """
 
 from __future__ import annotations
@@ -21,15 +32,44 @@ import ctypes
 import ctypes.util
 import datetime
 import fcntl
+import json
 import os
 import shutil
+import stat
 import tempfile
 import uuid
 from pathlib import Path
 
 from ..errors import JumpbotError
+from ..interrupt import raise_if_interrupted
 
-__all__ = ["OutputFolder", "OutputFolderError", "new_run_id"]
+__all__ = ["MARKER", "OutputFolder", "OutputFolderError", "is_our_output", "new_run_id"]
+
+#: The marker file in every output folder a run commits (JSON: program, command, run_id).
+MARKER = ".jumpbot-run"
+
+#: The files a 0.3 run of ``jump`` or ``optimize`` wrote (before the marker): such a folder is ours too.
+LEGACY_OUTPUT_NAMES = frozenset(
+    {
+        "summary.json",
+        "trajectory.npz",
+        "trajectory.csv",
+        "plan.npz",
+        "plan.csv",
+        "configurations.png",
+        "com.png",
+        "signals.png",
+        "motors.png",
+        "comparison.png",
+        "jump.html",
+    }
+)
+
+#: Largest marker or ``summary.json`` read to recognise a folder, bytes (ours are a few hundred bytes / kB).
+_MAX_PROBE_BYTES = 1 << 20
+
+#: How much of an existing HTML file is read to recognise one of our pages, bytes.
+_HTML_PROBE_BYTES = 1 << 16
 
 
 class OutputFolderError(JumpbotError):
@@ -43,6 +83,56 @@ class OutputFolderError(JumpbotError):
         self.path = path
         self.problem = problem
         super().__init__(f"{problem}: {path}")
+
+
+def _read_small_json(path: Path) -> object | None:
+    """The JSON value of a small regular file (not followed through a link), or None."""
+    try:
+        if not path.is_file() or path.is_symlink() or path.stat().st_size > _MAX_PROBE_BYTES:
+            return None
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
+
+
+def is_our_output(folder: Path) -> bool:
+    """Whether ``folder`` is a folder this program may replace: empty, marked, or a 0.3 output.
+
+    Marked: it holds :data:`MARKER`, a JSON object with ``"program": "jumpbot"``. A 0.3 output: only regular
+    files, every name in :data:`LEGACY_OUTPUT_NAMES`, and a ``summary.json`` object carrying a ``run_id``.
+    A symbolic link is never ours (replacing it would replace the link, not what it points at).
+    """
+    folder = Path(folder)
+    if folder.is_symlink() or not folder.is_dir():
+        return False
+    try:
+        entries = list(folder.iterdir())
+    except OSError:
+        return False
+    if not entries:
+        return True
+    marker = _read_small_json(folder / MARKER)
+    if isinstance(marker, dict) and marker.get("program") == "jumpbot":
+        return True
+    names = {p.name for p in entries}
+    if not names <= LEGACY_OUTPUT_NAMES or "summary.json" not in names:
+        return False
+    if any(p.is_symlink() or not p.is_file() for p in entries):
+        return False
+    summary = _read_small_json(folder / "summary.json")
+    return isinstance(summary, dict) and isinstance(summary.get("run_id"), str)
+
+
+def _is_our_page(path: Path) -> bool:
+    """Whether an existing file may be replaced by an HTML page: an empty regular file or one of ours."""
+    try:
+        if path.stat().st_size == 0:
+            return True
+        with open(path, "rb") as handle:
+            head = handle.read(_HTML_PROBE_BYTES)
+    except OSError:
+        return False
+    return b"<title>jumpbot " in head
 
 
 def new_run_id() -> str:
@@ -80,7 +170,10 @@ class OutputFolder:
 
     Args:
         target: the output folder the files end up in.
-        extra: files outside ``target`` the run also writes (e.g. an HTML animation elsewhere).
+        extra: further files the run writes (an HTML animation), outside ``target`` or inside it.
+        command: the command writing the folder, recorded in its marker (``"jump"``, ``"optimize"``).
+        reserved: names of the files the run writes into ``target`` (an ``extra`` file inside it may not
+            take one of them).
 
     Use::
 
@@ -90,9 +183,17 @@ class OutputFolder:
             folder.commit()                                  # all at once; without it nothing changes
     """
 
-    def __init__(self, target: Path, extra: tuple[Path, ...] | list[Path] = ()) -> None:
+    def __init__(
+        self,
+        target: Path,
+        extra: tuple[Path, ...] | list[Path] = (),
+        command: str = "jump",
+        reserved: frozenset[str] | set[str] | tuple[str, ...] = LEGACY_OUTPUT_NAMES - {"jump.html"},
+    ) -> None:
         self.target = Path(target)
         self.extra = [Path(p) for p in extra]
+        self.command = command
+        self.reserved = frozenset(reserved) | {MARKER}
         self.run_id = new_run_id()
         self.lock = self.target.parent / f".{self.target.name}.lock"
         self.path: Path | None = None
@@ -119,8 +220,19 @@ class OutputFolder:
     def _check_target(self) -> None:
         target = self.target.resolve()
         parent = self.target.parent
+        if self.target.is_symlink():
+            raise OutputFolderError(
+                self.target, "the output folder is a symbolic link (give the folder itself)"
+            )
         if self.target.exists() and not self.target.is_dir():
-            raise OutputFolderError(self.target, "the output folder is a file")
+            kind = "a file" if self.target.is_file() else "not a folder (a device, pipe or socket)"
+            raise OutputFolderError(self.target, f"the output folder is {kind}")
+        if self.target.is_dir() and not is_our_output(self.target):
+            raise OutputFolderError(
+                self.target,
+                "the output folder exists, is not empty and is not a jumpbot output (no "
+                f"{MARKER}); nothing was changed: give a new or empty folder",
+            )
         if target == Path(target.anchor) or Path.cwd().resolve().is_relative_to(target):
             raise OutputFolderError(
                 self.target, "the output folder may not be the working folder, one above it or the root"
@@ -128,6 +240,7 @@ class OutputFolder:
         for path in self.extra:
             if path.resolve() == target or path.resolve() in target.parents:
                 raise OutputFolderError(path, "an output file would replace the output folder")
+            self._check_extra(path, target)
         try:
             parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -143,6 +256,32 @@ class OutputFolder:
                 raise OutputFolderError(where, "the output folder is not writable")
             if path is not self.target and path.is_dir():
                 raise OutputFolderError(path, "an output file is a folder")
+
+    def _check_extra(self, path: Path, target: Path) -> None:
+        """Refuse an extra file that would clash with the run's own files or replace what is not ours."""
+        if path.resolve().is_relative_to(target):
+            inside = path.resolve().relative_to(target)
+            if inside.name in self.reserved or path.suffix.lower() not in (".html", ".htm"):
+                raise OutputFolderError(
+                    path,
+                    "an output file inside the output folder must be a new .html file, not one of the run's",
+                )
+            return  # inside the folder: whatever was there is part of our previous set
+        if path.is_symlink():
+            raise OutputFolderError(path, "the output file is a symbolic link (give the file itself)")
+        if not path.exists():
+            return
+        mode = path.stat().st_mode
+        if stat.S_ISDIR(mode):
+            raise OutputFolderError(path, "an output file is a folder")
+        if not stat.S_ISREG(mode):
+            raise OutputFolderError(
+                path, "the output file exists and is not a regular file (a device, pipe or socket)"
+            )
+        if not _is_our_page(path):
+            raise OutputFolderError(
+                path, "the output file exists and is not a page jumpbot wrote; nothing was changed"
+            )
 
     def _acquire(self) -> None:
         """Take the exclusive lock on ``.NAME.lock`` (refuse when another live run holds it)."""
@@ -185,15 +324,35 @@ class OutputFolder:
         return self._staged_extra[path]
 
     def commit(self) -> None:
-        """Move the staged set into place: the target folder (one exchange), then the extra files."""
+        """Move the staged set into place: the target folder (one exchange), then the extra files.
+
+        Raises KeyboardInterrupt, changing nothing, when Ctrl-C arrived during the run (see
+        :mod:`jumpbot_pin.interrupt`: a library may have swallowed the first one).
+        """
+        raise_if_interrupted()
         mask = _umask()
+        marker = {"program": "jumpbot", "command": self.command, "run_id": self.run_id}
+        (self.path / MARKER).write_text(json.dumps(marker) + "\n", encoding="utf-8")
         os.chmod(self.path, 0o777 & ~mask)  # mkdtemp made it 0700
         staging = self.path
-        if not self.target.exists():
+        for path in self.extra:  # checked again: a file may have appeared since the start
+            if not self._inside(path):
+                self._check_extra(path, self.target.resolve())
+        if not self.target.exists() and not self.target.is_symlink():
             os.rename(staging, self.target)
             self.path = None
+        elif not is_our_output(self.target):  # it changed during the run: leave it as it is
+            raise OutputFolderError(
+                self.target,
+                "the output folder changed during the run and is no jumpbot output; nothing was changed",
+            )
         elif _exchange(staging, self.target):
-            pass  # the previous set is now at the staging path, removed by the tear-down
+            if not is_our_output(staging):  # what we swapped out changed after the check: put it back
+                _exchange(staging, self.target)
+                raise OutputFolderError(
+                    self.target, "the output folder changed during the run; nothing was changed"
+                )
+            # the previous set (ours) is now at the staging path, removed by the tear-down
         else:
             aside = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-", dir=self.target.parent))
             os.rename(self.target, aside / "set")

@@ -11,7 +11,27 @@ from ..checks import is_real
 from ..dynamics.jumpbot import GRAVITY, Jumpbot
 from ..errors import InvalidArgumentError
 
-__all__ = ["JumpTarget"]
+__all__ = ["JumpTarget", "TARGET_BOUNDS", "MAX_PLAN_SAMPLES"]
+
+#: The range of each figure of a :class:`JumpTarget` (SI units), (lowest, highest). Wide for this robot
+#: (4.4 kg, legs of 0.55 m, 20 N m joints) yet bounded so that no figure overflows the planner's arithmetic or
+#: asks for unbounded work: a 1 mm jump is the smallest worth planning, 10 m (14 m/s at take-off) is beyond
+#: any motor, a push-off lasts at most 10 s, a COG height or rise is at most 2 m, angles lie within ±2π.
+TARGET_BOUNDS = {
+    "height": (1e-3, 10.0),
+    "push_off_duration": (1e-3, 10.0),
+    "crouch_height": (1e-3, 2.0),
+    "rise": (1e-4, 2.0),
+    "crouch_foot_angle": (-2 * math.pi, 2 * math.pi),
+    "crouch_trunk_angle": (-2 * math.pi, 2 * math.pi),
+    "takeoff_trunk_angle": (-2 * math.pi, 2 * math.pi),
+    "torque_limit": (1e-3, 1e4),
+    "torque_margin": (0.0, 1e4),
+    "step": (1e-6, 0.05),
+}
+
+#: Most samples of the desired push-off (duration / step): the plan is a table of this many rows at most.
+MAX_PLAN_SAMPLES = 200_000
 
 
 @dataclass(frozen=True)
@@ -46,16 +66,28 @@ class JumpTarget:
     step: float = 5e-4
 
     def __post_init__(self) -> None:
-        for name in ("height", "push_off_duration", "crouch_height", "rise", "torque_limit", "step"):
+        for name, (low, high) in TARGET_BOUNDS.items():
             value = getattr(self, name)
             if value is None and name in ("push_off_duration", "torque_limit"):
                 continue
-            if not is_real(value) or not math.isfinite(value) or value <= 0:
-                raise InvalidArgumentError(name, "expected a finite positive number", value)
-        for name in ("crouch_foot_angle", "crouch_trunk_angle", "takeoff_trunk_angle"):
-            value = getattr(self, name)
-            if not is_real(value) or not math.isfinite(value):
-                raise InvalidArgumentError(name, "expected a finite number (rad)", value)
+            if not is_real(value):
+                raise InvalidArgumentError(name, f"expected a real number, got {type(value).__name__}", value)
+            try:
+                number = float(value)
+            except OverflowError:
+                number = math.inf
+            if not math.isfinite(number) or not low <= number <= high:
+                raise InvalidArgumentError(
+                    name, f"expected a number in [{low:g}, {high:g}], got {value!r:.40}", value
+                )
+            object.__setattr__(self, name, number)
+        if self.duration / self.step > MAX_PLAN_SAMPLES:
+            raise InvalidArgumentError(
+                "step",
+                f"a push-off of {self.duration:.3g} s in steps of {self.step:g} s has more than "
+                f"{MAX_PLAN_SAMPLES} samples",
+                self.step,
+            )
         limit = math.inf if self.torque_limit is None else self.torque_limit
         if not (is_real(self.torque_margin) and 0 <= self.torque_margin < limit):
             raise InvalidArgumentError(
