@@ -10,8 +10,7 @@ device is refused before anything is read from it); every length is at most :dat
 at most :data:`MAX_LINK_MASS`, every inertia entry at most :data:`MAX_LINK_INERTIA` and every gear
 reduction within [1 / :data:`MAX_GEAR_RATIO`, :data:`MAX_GEAR_RATIO`], so that the checks below and
 Pinocchio's sums stay far from overflow (a 1e300 kg link or a 1e308 inertia entry would make them inf or
-NaN, and an overflowed check passes). The root link is fixed to the world: an ``<inertial>`` on it (or on a
-link fixed to it) is refused, since its mass would count in the robot's mass but never move.
+NaN, and an overflowed check passes).
 
 Planar robots: a robot moving in a plane with unit normal ``n`` must have every revolute joint axis along
 ``±n`` and every prismatic axis normal to ``n`` (axes are compared in the world frame at the zero pose).
@@ -44,6 +43,7 @@ __all__ = [
     "Inertial",
     "JointInfo",
     "RobotDescription",
+    "links_fixed_to_root",
     "load_description",
     "world_axes",
 ]
@@ -182,7 +182,6 @@ def load_description(
         if link.inertial is not None:
             inertials[link.name] = _check_inertial(link.name, link.inertial)
     joints = _check_joints(urdf, links)
-    _refuse_fixed_mass(joints, links, inertials)
     _check_axes(joints, links, normal)
     return RobotDescription(
         source=name,
@@ -465,28 +464,21 @@ def _joint_info(joint) -> JointInfo:
     return JointInfo(joint.name, joint.type, joint.parent, joint.child, axis, origin, lower, upper, effort)
 
 
-def _refuse_fixed_mass(
-    joints: dict[str, JointInfo], links: tuple[str, ...], inertials: dict[str, Inertial]
-) -> None:
-    """Refuse an ``<inertial>`` on the root link or on a link fixed to it: the world has no mass.
+def links_fixed_to_root(description: RobotDescription) -> tuple[str, ...]:
+    """The root link and every link joined to it by fixed joints only (Pinocchio's "universe" body).
 
-    (Pinocchio puts it on the universe, where it counts in the model's mass but never moves.)
+    Their ``<inertial>`` mass is held by the universe: it never moves. (A fixed-base URDF often gives its
+    base link one; the jumping robot's root is the world and must have none.)
     """
-    by_child = {j.child: j for j in joints.values()}
-    for link in links:
-        if link not in inertials:
-            continue
-        chain, current = [], link
-        while current in by_child and by_child[current].type == "fixed" and len(chain) <= len(links):
-            chain.append(current)
-            current = by_child[current].parent
-        if current not in by_child:  # reached the root through fixed joints only
-            where = "the root link" if link == current else f"fixed to the root link '{current}'"
-            raise DescriptionError(
-                link,
-                f"{where}: it is the world, which has no mass in the model; remove its <inertial> "
-                f"({inertials[link].mass:g} kg)",
-            )
+    by_child = {j.child: j for j in description.joints.values()}
+    out = []
+    for link in description.links:
+        current, steps = link, 0
+        while current in by_child and by_child[current].type == "fixed" and steps <= len(description.links):
+            current, steps = by_child[current].parent, steps + 1
+        if current not in by_child:
+            out.append(link)
+    return tuple(out)
 
 
 def world_axes(description: RobotDescription) -> dict[str, np.ndarray]:

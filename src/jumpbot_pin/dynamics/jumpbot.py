@@ -28,7 +28,7 @@ import pinocchio as pin
 
 from ..checks import as_coordinates, as_vector, finite_result
 from ..description import JUMPBOT_LINKS, RobotDescription, build_model, load_description
-from ..description.urdf import check_path_argument, world_axes
+from ..description.urdf import check_path_argument, links_fixed_to_root, world_axes
 from ..errors import DescriptionError, InvalidArgumentError
 from ..motors import GearedMotors, IdealActuators, make_actuators
 from .contact import TipContact, pad_ground_state
@@ -95,9 +95,10 @@ def check_structure(description: RobotDescription) -> None:
     """Refuse a description that is not the jumping robot's chain (see ``_CHAIN``), naming the joint or link.
 
     Checked: each joint of the chain exists with its type, parent and child links and world axis (tip_x
-    along +x, tip_z along +z, the four hinges about −y), tip_x hangs from the root link, and each of the
-    four bodies (foot, shank, thigh, trunk) has an ``<inertial>``: URDF allows massless links, but a robot
-    without its thigh's 1.033 kg would load as a lighter robot, silently.
+    along +x, tip_z along +z, the four hinges about −y); tip_x hangs from the root link, which (with any link
+    fixed to it) has no ``<inertial>``: it is the world (its mass would count in the robot's and never move);
+    each of the four bodies (foot, shank, thigh, trunk) has an ``<inertial>``: URDF allows massless links,
+    but a robot without its thigh's 1.033 kg would load as a lighter robot, silently.
 
     Raises:
         DescriptionError: naming the joint or link at fault.
@@ -130,6 +131,15 @@ def check_structure(description: RobotDescription) -> None:
             )
     if joints["tip_x"].parent in children:
         raise DescriptionError("tip_x", "its parent link must be the root link (the world)")
+    root = joints["tip_x"].parent
+    for link in links_fixed_to_root(description):
+        if link in description.inertials:
+            where = "the root link" if link == root else f"fixed to the root link '{root}'"
+            raise DescriptionError(
+                link,
+                f"{where}: it is the world, which has no mass; remove its <inertial> "
+                f"({description.inertials[link].mass:g} kg would count in the robot's mass and never move)",
+            )
     for link in JUMPBOT_LINKS:
         if link not in description.inertials:
             raise DescriptionError(
