@@ -101,6 +101,30 @@ NUMBER_VALUES = [
     2**63,
     2**64,
 ]
+#: The model functions and their arguments (q, v (nv,), tau (3,), a (nv,), a frame name).
+MODEL_FUNCTIONS = {
+    "mass_matrix": "q",
+    "coriolis": "qv",
+    "gravity": "q",
+    "forward_dynamics": "qvt",
+    "inverse_dynamics": "qva",
+    "com": "q",
+    "com_jacobian": "q",
+    "com_velocity": "qv",
+    "com_acceleration": "qva",
+    "frame_position": "fq",
+    "frame_jacobian": "fq",
+    "frame_velocity": "fqv",
+    "frame_drift": "fqv",
+    "frame_angle": "fq",
+    "centroidal_angular_momentum": "qv",
+    "centroidal_map": "q",
+    "kinetic_energy": "qv",
+    "potential_energy": "q",
+    "energy": "qv",
+}
+FRAMES = ("foot_tip", "heel", "ankle_point", "knee_point", "hip_point", "trunk_top", "trunk")
+
 #: Time limit of one case, s (a jump of the default length takes well under a second).
 CASE_LIMIT = 60.0
 
@@ -245,9 +269,8 @@ def api_cases(tmp: Path, rng: random.Random):
     ):
         for value in NUMBER_VALUES:
             yield f"simulate({name}={value!r:.30})", ("simulate", {name: value})
-    functions = ["mass_matrix", "nonlinear_effects", "gravity", "com", "com_jacobian", "centroidal_map"]
     for model in ("air", "ground"):
-        for function in functions:
+        for function in MODEL_FUNCTIONS:
             for k in range(12):
                 yield f"{model}.{function} #{k}", ("model", (model, function, rng.randrange(2**32)))
 
@@ -351,14 +374,31 @@ def _run(kind: str, data, tmp: Path):
             robot = _robot()
             model = getattr(robot, model_name)
             n = model.nq
-            scale = 10.0 ** local.uniform(-3, 308)
-            q = local.normal(size=n) * (scale if local.random() < 0.5 else 1.0)
-            if local.random() < 0.2:
-                q = q.astype(object)
-                q[local.integers(n)] = True
-            args = [q] if function in ("mass_matrix", "gravity", "com", "com_jacobian") else [q, q * 0.5]
+
+            def hostile(size):
+                x = local.normal(size=size) * (
+                    10.0 ** local.uniform(-3, 308) if local.random() < 0.5 else 1.0
+                )
+                if local.random() < 0.15:
+                    x = x.astype(object)
+                    x[local.integers(size)] = local.choice([True, None, "1", float("nan"), 10**400])
+                if local.random() < 0.1:
+                    x = x[: local.integers(size)]
+                return x
+
+            scale = 0.0
+            args = []
+            for kind in MODEL_FUNCTIONS[function]:
+                if kind == "f":
+                    args.append(str(local.choice(FRAMES + ("nowhere", ""))))
+                else:
+                    x = hostile(3 if kind == "t" else n)
+                    scale = max(
+                        scale, float(np.max(np.abs(x.astype(float)), initial=0.0)) if x.dtype != object else 0
+                    )
+                    args.append(x)
             out = getattr(model, function)(*args)
-            return ("clean", "") if _finite(out) else ("non-finite", f"|q| {scale:.1e}")
+            return ("clean", "") if _finite(out) else ("non-finite", f"largest input {scale:.1e}")
         if kind == "urdf":
             path = _mutated_urdf(tmp, data)
             robot = jp.load(path)
@@ -526,7 +566,8 @@ def run_campaign(quick: bool = False, seed: int = 2026, per_surface: int | None 
         index = 0
         while index < len(cases):
             tasks = ctx.Queue()
-            worker = ctx.Process(target=_worker, args=(tasks, results, tmp_name), daemon=True)
+            # not daemonic: a study's Dask cluster starts processes of its own
+            worker = ctx.Process(target=_worker, args=(tasks, results, tmp_name))
             worker.start()
             for k in range(index, len(cases)):
                 tasks.put((k, cases[k][2][0], cases[k][2][1]))
