@@ -130,6 +130,18 @@ def test_a_file_that_is_not_utf8_is_refused(tmp_path, encoding):
     _refused(path, str(path), "not UTF-8 text")
 
 
+def test_urdf_text_with_a_byte_order_mark_is_text_not_a_path():
+    assert jumpbot_pin.load("\ufeff" + URDF_TEXT).description.source == "<string>"  # was read as a file name
+
+
+def test_a_boolean_is_not_a_positive_number():
+    from jumpbot_pin.checks import as_positive
+
+    with pytest.raises(InvalidArgumentError) as info:  # was 1.0
+        as_positive(True, "timeout")
+    assert info.value.argument == "timeout" and "boolean" in str(info.value)
+
+
 @pytest.mark.parametrize("axis", ["0 -1", "0 -1 0 0"])
 def test_an_axis_of_two_or_four_numbers_is_refused_naming_the_joint(axis):
     _refused(_joint("knee", 'axis xyz="0 -1 0"', f'axis xyz="{axis}"'), "knee", "3 numbers")  # was ValueError

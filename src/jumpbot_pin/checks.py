@@ -139,7 +139,9 @@ def as_matrix(value, shape: tuple[int, int], name: str) -> np.ndarray:
 
 
 def as_positive(value, name: str, *, allow_zero: bool = False) -> float:
-    """Return ``value`` as a finite positive float, or raise InvalidArgumentError."""
+    """Return ``value`` as a finite positive float, or raise InvalidArgumentError (a bool is not a number)."""
+    if isinstance(value, _BOOLS):
+        raise InvalidArgumentError(name, "expected a finite number, not a boolean", value)
     try:
         number = float(value)
     except (TypeError, ValueError, OverflowError):

@@ -233,7 +233,7 @@ def _read_text(source: str | Path) -> tuple[str, str]:
     opened with O_NONBLOCK (a FIFO put in its place after the stat opens at once, and the fstat of the
     opened file refuses it) and read to at most MAX_URDF_BYTES + 1 bytes (a file growing meanwhile).
     """
-    if isinstance(source, str) and source.lstrip().startswith("<"):
+    if isinstance(source, str) and source.lstrip().lstrip("\ufeff").lstrip().startswith("<"):  # BOM too
         if len(source) > MAX_URDF_BYTES:
             raise DescriptionError(
                 "<string>",
