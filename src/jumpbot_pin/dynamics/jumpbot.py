@@ -388,8 +388,11 @@ def load(
         gear_efficiency: η in (0, 1], overriding the file's figure (re40).
 
     Raises:
-        DescriptionError: the file is not a valid description of this robot.
-        InvalidArgumentError: an unknown actuator kind or a figure out of range.
+        DescriptionError: the file is not a valid description of this robot (see :func:`check_structure`:
+            the chain tip_x, tip_z, toe, ankle, knee, hip about −y, the four bodies with mass, none on the
+            world), or is not a regular UTF-8 file of at most ``MAX_URDF_BYTES``.
+        InvalidArgumentError: ``path`` is not a str or path, an unknown actuator kind, or a motor figure of
+            the wrong type or out of range.
     """
     check_path_argument(path, "path")
     description = load_description(path, required_links=JUMPBOT_LINKS)
