@@ -374,3 +374,10 @@ def test_a_deeply_nested_urdf_is_refused_and_prints_nothing(capfd):
     assert "depth" in str(error)
     captured = capfd.readouterr()
     assert captured.out == "" and captured.err == ""  # was "Using different parsing approach."
+
+
+@pytest.mark.parametrize("effort", ["1e300", "nan", "-1"])
+def test_an_effort_limit_out_of_range_is_refused_naming_the_joint(effort):
+    text = _joint("knee", 'effort="20"', f'effort="{effort}"')
+    assert text != URDF_TEXT
+    _refused(text, "knee", "effort limit")  # 1e300 and nan were a torque limit of 1e300 N m / NaN

@@ -74,6 +74,8 @@ MAX_LINK_MASS = 1e6
 MAX_LINK_INERTIA = 1e6
 #: Largest gear reduction N of a ``<transmission>``, and 1 / MAX_GEAR_RATIO the smallest (a speed-up gear).
 MAX_GEAR_RATIO = 1e4
+#: Largest joint effort limit, N m or N (the robot's joints give 20 N m; 1e300 would be a torque of no motor).
+MAX_EFFORT = 1e4
 
 _AXIS_TOLERANCE = 1e-9
 _SUPPORTED_JOINTS = ("revolute", "prismatic", "fixed")
@@ -389,8 +391,10 @@ def _check_joints(urdf, links: tuple[str, ...]) -> dict[str, JointInfo]:
             raise DescriptionError(info.name, f"joint type '{info.type}' is not supported{hint}")
         if not info.lower <= info.upper:
             raise DescriptionError(info.name, f"lower limit {info.lower} is above upper limit {info.upper}")
-        if info.effort < 0:
-            raise DescriptionError(info.name, f"negative effort limit {info.effort}")
+        if not 0 <= info.effort <= MAX_EFFORT:  # (NaN fails too)
+            raise DescriptionError(
+                info.name, f"effort limit {info.effort:.6g} is not in [0, MAX_EFFORT = {MAX_EFFORT:g}]"
+            )
         joints[info.name] = info
     roots = [link for link in links if link not in children]
     if len(roots) != 1:
