@@ -47,7 +47,10 @@ def locate(
             theta = 1.0
         else:
             theta = _right_of_jump(
-                value, i, brentq(value, 0.0, 1.0, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200)
+                value,
+                i,
+                brentq(value, 0.0, 1.0, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=200),
+                not phase.sampled,
             )
         roots.append((theta, i))
     first = min(theta for theta, _ in roots)
@@ -104,22 +107,41 @@ def refine(
     try:
         if value(low) > 0.0 >= value(high):
             root = brentq(value, low, high, xtol=1e-15, rtol=1e-15, maxiter=100)
-            return _right_of_jump(lambda x, _: value(x), i, root)
+            return _right_of_jump(lambda x, _: value(x), i, root, not phase.sampled)
     except ValueError:
         pass
     return theta
 
 
-def _right_of_jump(value, i: int, theta: float) -> float:
+#: ulps of θ tried one by one right of a root before the steps double (see :func:`_right_of_jump`)
+RIGHT_ULPS = 16
+#: doubling steps tried after that: enough to pass one ulp of t whatever the step (θ's ulp × h ≪ t's ulp)
+RIGHT_DOUBLINGS = 64
+
+
+def _right_of_jump(value, i: int, theta: float, live: bool) -> float:
     """θ itself, or the nearest θ above it where the guard is ≤ 0 when the guard jumps there.
 
-    (A controller that switches its law at that instant: the value there is still > 0.)
+    (A controller that switches its law at that instant, e.g. at the end of a planned push-off: the value
+    there is still > 0, the law of the instant before.) The next :data:`RIGHT_ULPS` floats; then, for a
+    controller asked at every evaluation (``live``: only its law can make a guard jump), steps that
+    double from there: in a step much shorter than the run so far an ulp of θ moves t = t₀ + θh by less
+    than t's own ulp, so t (and the controller's law) would not change at all, the event would be taken
+    at the instant before the jump, where nothing fires, and the switch would repeat at that time.
     """
-    for _ in range(16):
+    for _ in range(RIGHT_ULPS):
         if theta >= 1.0 or value(theta, i) <= 0.0:
             return theta
         theta = float(np.nextafter(theta, 2.0))
-    return theta
+    if not live:
+        return theta
+    start, step = theta, float(np.spacing(theta))
+    for _ in range(RIGHT_DOUBLINGS):
+        if theta >= 1.0 or value(theta, i) <= 0.0:
+            return theta
+        theta = min(start + step, 1.0)
+        step *= 2.0
+    return start
 
 
 def earlier_crossings(
@@ -147,7 +169,7 @@ def earlier_crossings(
     for i in past:
         if value(0.0, i) > 0.0:
             root = brentq(value, 0.0, theta, args=(i,), xtol=1e-15, rtol=1e-15, maxiter=100)
-            roots.append((_right_of_jump(value, i, root), i))
+            roots.append((_right_of_jump(value, i, root, not phase.sampled), i))
     if not roots:
         return [], theta
     first = min(r for r, _ in roots)

@@ -88,6 +88,7 @@ class HybridPhase:
         self.data = model.createData()
         self.tau = tau  # the held torque as this model's generalized force (updated in place)
         self.actuation = actuation
+        self.sampled = sampled  # (False: the controller is asked at every evaluation, its law may jump)
         self.nq = model.nq
         if actuation.speed_dependent:
             self.rhs_held = enveloped_rhs(model, self.data, actuation)

@@ -3,7 +3,8 @@
 :func:`~jumpbot_pin.simulation.simulate` builds them from its keyword arguments; the loop reads nothing
 else. ``to_json(q0, v0)`` is the plain dict kept as ``SimulationResult.settings`` (and saved with it).
 :func:`check_start` refuses initial states the hybrid model cannot start from. :class:`WorkBudget` stops a
-run that takes more integration steps or more wall-clock time than it may.
+run that takes more integration steps or more wall-clock time than it may, or whose steps stop advancing
+simulated time (:mod:`.progress`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from ..checks import as_positive
 from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot, Phase
 from ..errors import InvalidArgumentError, SimulationError
 from .events import EVENT_KINDS, EventKind
+from .progress import StallWatch
 
 __all__ = [
     "MAX_LOG_ROWS",
@@ -45,6 +47,18 @@ MAX_RATE = 100_000.0
 MAX_LOG_ROWS = 2_000_000
 #: With ``max_wall_time``, the wall clock is read every this many accepted steps (and log rows at the end).
 WALL_CHECK_STEPS = 8
+
+
+def _number(value, name: str, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite positive float (:func:`as_positive`); a bool or a string is not a number.
+
+    (``float(True)`` is 1.0 and ``float("1")`` is 1.0: a flag or a text field passed by mistake would run.)
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidArgumentError(name, f"expected a number, got a bool ({type(value).__name__})", value)
+    if isinstance(value, (str, bytes)):
+        raise InvalidArgumentError(name, f"expected a number, got a string ({type(value).__name__})", value)
+    return as_positive(value, name, allow_zero=allow_zero)
 
 
 def _event_kinds(stop_on: Iterable[str]) -> frozenset[EventKind]:
@@ -100,24 +114,24 @@ class SimulationSettings:
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        put("t_final", as_positive(self.t_final, "t_final"))
+        put("t_final", _number(self.t_final, "t_final"))
         if self.phase not in ("ground", "air"):
             raise InvalidArgumentError("phase", "expected 'ground' or 'air'", self.phase)
         put("phase", Phase(self.phase))
         if self.control_rate is not None:
-            put("control_rate", as_positive(self.control_rate, "control_rate"))
-        put("log_rate", as_positive(self.log_rate, "log_rate"))
+            put("control_rate", _number(self.control_rate, "control_rate"))
+        put("log_rate", _number(self.log_rate, "log_rate"))
         put(
             "friction_coefficient",
-            as_positive(self.friction_coefficient, "friction_coefficient", allow_zero=True),
+            _number(self.friction_coefficient, "friction_coefficient", allow_zero=True),
         )
         if self.slip_min_load is not None:
-            put("slip_min_load", as_positive(self.slip_min_load, "slip_min_load", allow_zero=True))
-        put("rtol", as_positive(self.rtol, "rtol"))
-        put("atol", as_positive(self.atol, "atol"))
+            put("slip_min_load", _number(self.slip_min_load, "slip_min_load", allow_zero=True))
+        put("rtol", _number(self.rtol, "rtol"))
+        put("atol", _number(self.atol, "atol"))
         put("stop_on", _event_kinds(self.stop_on))
         if self.max_wall_time is not None:
-            put("max_wall_time", as_positive(self.max_wall_time, "max_wall_time"))
+            put("max_wall_time", _number(self.max_wall_time, "max_wall_time"))
         self._check_work()
 
     def _check_work(self) -> None:
@@ -177,13 +191,16 @@ class WorkBudget:
 
     The loop counts its steps and calls :meth:`check` once the count passes :attr:`checkpoint`, so a run
     without a wall-clock limit pays one integer comparison per step, as for the step budget alone; with a
-    limit the clock is read every :data:`WALL_CHECK_STEPS` steps.
+    limit the clock is read every :data:`WALL_CHECK_STEPS` steps. Every ``STALL_STEPS`` steps the check
+    also asks whether they advanced simulated time at all (:class:`~.progress.StallWatch`), whatever
+    t_final and the budget.
     """
 
     def __init__(self, settings: SimulationSettings, max_steps: int) -> None:
         self.max_steps = max_steps
         self.limit, self.t_final = settings.max_wall_time, settings.t_final
-        self.checkpoint = max_steps if self.limit is None else 0
+        self.stall = StallWatch()
+        self.checkpoint = min(max_steps if self.limit is None else 0, self.stall.mark - 1)
         self.started = 0.0
 
     def start(self) -> None:
@@ -197,8 +214,10 @@ class WorkBudget:
                 f"more than {self.max_steps} integration steps; the run makes no progress (step {hs:.2e} s)",
                 t,
             )
+        self.stall.check(steps, t, hs)
         self.check_wall_time(t)
-        return self.max_steps if self.limit is None else min(self.max_steps, steps + WALL_CHECK_STEPS)
+        budget = self.max_steps if self.limit is None else min(self.max_steps, steps + WALL_CHECK_STEPS)
+        return min(budget, self.stall.mark - 1)
 
     def check_wall_time(self, t: float) -> None:
         """Raise SimulationError (at the simulated time t) if the run has taken longer than allowed."""

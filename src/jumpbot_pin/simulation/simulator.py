@@ -46,6 +46,7 @@ from .guards import Guard
 from .location import SAME_TIME, earlier_crossings, locate, refine
 from .log import Log
 from .phases import HybridPhase
+from .progress import ChatterWatch
 from .result import SimulationResult
 from .settings import SimulationSettings, WorkBudget, check_start
 
@@ -101,6 +102,7 @@ class HybridSimulator:
         self.budget = WorkBudget(settings, self.max_steps)
         self.checkpoint = self.budget.checkpoint  # the budget is checked once self.steps passes it
         self.same_time_events, self.last_event_time = 0, -1.0
+        self.chatter = ChatterWatch(1.0 / self.rate)
         self.fast = None
         if engine == "compiled" and self.sampled and EventKind.TORQUE_LIMIT not in self.stop_on:
             # (the compiled jump law is called directly only when it is the controller itself, not wrapped)
@@ -196,7 +198,10 @@ class HybridSimulator:
                 self.log.row(t, phase.phase, q, v, phase.contact_forces(t, y))
                 actuation.restore(after)
                 self.account_clips(t, y)
-                return self.fire(t, y, k1, onsets, at_sample=True)
+                logged = len(self.log.events)
+                y = self.fire(t, y, k1, onsets, at_sample=True)
+                self.chatter.logged(t, self.log.events, logged, 0.0)
+                return y
             self.k1 = k1
         self.log.row(t, phase.phase, q, v, phase.contact_forces(t, y, self.k1))
         self.account_clips(t, y)
@@ -254,7 +259,6 @@ class HybridSimulator:
 
         ``located``: (t, y, guards) of the event found by the compiled core with the same rules, or None.
         """
-        stepper = self.phase.stepper
         if located is None:
             t_event, y_event, first = self.locate_in_step(t, y, hs, k1, t1, y1, onsets)
         else:
@@ -271,7 +275,23 @@ class HybridSimulator:
         else:
             self.same_time_events, self.last_event_time = 0, t_event
         # the onsets that are not first stay unlatched: they are looked for again from t_event
-        return t_event, self.fire(t_event, y_event, stepper.rhs(t_event, y_event), first, at_sample=False)
+        logged = len(self.log.events)
+        y = self.fire(t_event, y_event, self.left_rate(t_event, y_event), first, at_sample=False)
+        self.chatter.logged(t_event, self.log.events, logged, hs)
+        return t_event, y
+
+    def left_rate(self, t: float, y: np.ndarray) -> np.ndarray:
+        """ẏ at the event (t, y) under the torque of the instant before: the left limit the row reports.
+
+        A continuous controller may switch its law at t (the jump law at the end of its push-off): the event
+        is located just right of the switch, where the guard fires, so the controller is asked at the float
+        before t for the row before the switch (its forces then are the old law's); the switch asks it again
+        at t. A sampled torque is held: ẏ at t.
+        """
+        stepper = self.phase.stepper
+        if self.sampled:
+            return stepper.rhs(t, y)
+        return stepper.rhs(float(np.nextafter(t, -math.inf)), y)
 
     def locate_in_step(self, t, y, hs, k1, t1, y1, onsets) -> tuple[float, np.ndarray, list[int]]:
         """(t, y, guards) of the first of ``onsets`` in the step (location.py: locate, refine, earlier)."""

@@ -1,0 +1,176 @@
+"""The simulator's bounds on work that makes no progress, and on its arguments (issue 30: items 5, 21, 22).
+
+- A run whose contacts chatter (constant torques pressing two joints into their stops: each impact releases
+  the other stop, microseconds apart) ends in SimulationError within a fraction of a second of wall time on
+  both engines, whatever t_final (before: the step budget, 6000 steps at 0.05 s, 200 000 at 2 s, minutes).
+- A run whose steps stop advancing simulated time ends at the stall window, on both engines.
+- The paper's jump law run continuously (control_rate=None) lifts off at the end of its push-off and lands
+  (before: "51 events in a row without time advancing" at the push-off's end).
+- SimulationSettings refuses a bool or a string where a number is expected, naming the argument.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+
+from jumpbot_pin import compiled, simulate
+from jumpbot_pin.errors import InvalidArgumentError, SimulationError
+from jumpbot_pin.jump.run import run_jump
+from jumpbot_pin.simulation import progress
+from jumpbot_pin.simulation.settings import SimulationSettings
+
+ENGINES = [
+    "python",
+    pytest.param(
+        "compiled",
+        marks=pytest.mark.skipif(not compiled.available(), reason=f"{compiled.unavailable_reason()}"),
+    ),
+]
+
+#: s of wall time a stuck run may take to be stopped (it takes about 0.2 s; the old step budget, 50-90 s)
+WALL_BOUND = 5.0
+#: s: the subprocess's own limit (import, load and the run; a run that goes on past it is the defect)
+SUBPROCESS_TIMEOUT = 120.0
+
+PRESSED = """
+import json, sys, time
+import numpy as np
+from jumpbot_pin import load, simulate
+from jumpbot_pin.errors import SimulationError
+robot = load(actuators="ideal")
+start = time.perf_counter()
+try:
+    simulate(robot, lambda *a: np.full(3, 20.0), [0, 0.3, 0.2, -0.5, 0.9, -0.4], np.zeros(6),
+             float(sys.argv[2]), "air", engine=sys.argv[1])
+    out = {"error": None}
+except SimulationError as error:
+    out = {"error": type(error).__name__, "message": str(error), "time": error.time}
+out["wall"] = time.perf_counter() - start
+print(json.dumps(out))
+"""
+
+
+@pytest.mark.parametrize("t_final", [0.05, 2.0])
+@pytest.mark.parametrize("engine", ENGINES)
+def test_joints_pressed_into_their_stops_chatter_and_stop_within_a_second(engine, t_final):
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", PRESSED, engine, str(t_final)],
+            capture_output=True,
+            text=True,
+            timeout=SUBPROCESS_TIMEOUT,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the chattering run was still going after {SUBPROCESS_TIMEOUT:g} s of wall time")
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["error"] == "SimulationError", out
+    assert out["wall"] < WALL_BOUND, out
+    message = out["message"]
+    assert "chatter" in message and "cannot progress" in message, message
+    # what repeats: the two stops, engaged and released in turn
+    assert "joint_stop ankle upper" in message and "joint_stop hip upper" in message, message
+    assert "stop_release" in message, message
+    assert 0.04 < out["time"] < 0.05, out  # (the chatter starts at 0.0452 s)
+
+
+def test_the_chatter_window_ignores_the_campaigns_bursts():
+    """Three instants in a microsecond, then quiet: no error; CHATTER_SWITCHES instants at once: the error."""
+
+    class Event:
+        def __init__(self, kind, joint):
+            self.kind, self.details = kind, {"joint": joint, "bound": "upper"}
+
+    watch = progress.ChatterWatch(1e-3)
+    events = []
+    for k in range(3 * progress.CHATTER_SWITCHES):  # one instant every 10 µs: 20 span 0.19 ms > 0.1 ms
+        events.append(Event("joint_stop", "knee"))
+        watch.logged(1e-5 * k, events, len(events) - 1, 1e-4)
+    with pytest.raises(SimulationError, match=r"20 event instants within .* \(joint_stop hip upper ×20\)"):
+        for k in range(progress.CHATTER_SWITCHES):
+            events.append(Event("joint_stop", "hip"))
+            watch.logged(1.0 + 1e-7 * k, events, len(events) - 1, 1e-4)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_steps_that_stop_advancing_time_end_at_the_stall_window(robot, engine, monkeypatch):
+    """The stall window is checked on both engines' steps (its span made huge: an ordinary flight stalls)."""
+    monkeypatch.setattr(progress, "STALL_SPAN", 1e3)
+    q0 = np.array([0.1, 3.0, 0.3, -0.4, 0.6, -0.3])  # (high: a flight of more than a second)
+    with pytest.raises(SimulationError, match="the integration stalls: 1000 steps advanced") as info:
+        simulate(robot, lambda *a: np.zeros(3), q0, np.zeros(6), 5.0, "air", stop_on=(), engine=engine)
+    assert "cannot progress" in str(info.value) and info.value.time < 5.0
+
+
+def test_an_ordinary_run_is_not_a_stall(robot):
+    """A long flight with a fine log rate, 2000+ steps: the stall window passes it."""
+    q0 = np.array([0.1, 3.0, 0.3, -0.4, 0.6, -0.3])
+    result = simulate(
+        robot, lambda *a: np.zeros(3), q0, np.zeros(6), 0.7, "air", stop_on=(), control_rate=5000.0
+    )
+    assert result.end_reason == "t_final"
+
+
+# -- 21: the jump law run continuously -------------------------------------------------------------
+def test_the_continuous_jump_law_lifts_off_at_the_push_offs_end_and_lands(robot):
+    continuous = run_jump(robot, control_rate=None, engine="python")
+    sampled = run_jump(robot, engine="python")
+    result = continuous.result
+    liftoff = result.first_event("liftoff")
+    assert liftoff is not None and result.end_reason == "t_final", result.events
+    duration = continuous.plan.duration
+    # the law switches right after its push-off: the lift-off is the next float, not the instant before
+    assert duration < liftoff.time <= duration + 1e-12
+    # the row before the switch is the left limit: the push-off's (nearly) zero normal force, not the pull
+    # the next law would need (−26 N) to keep the tip on the floor
+    assert 0.0 <= liftoff.details["Fz"] < 0.01
+    s, ref = continuous.summary, sampled.summary
+    assert s["landed"] and ref["landed"]
+    assert abs(s["jump_height_m"] - 0.10) < 5e-4  # (exact tracking; sampled at 1 kHz it is 0.1008 m)
+    assert abs(s["jump_height_m"] - ref["jump_height_m"]) < 2e-3
+    assert abs(s["touchdown_time_s"] - ref["touchdown_time_s"]) < 2e-3
+    assert [e.kind for e in result.events] == [e.kind for e in sampled.result.events]
+
+
+# -- 22: a bool or a string is not a number --------------------------------------------------------
+@pytest.mark.parametrize(
+    "argument, value",
+    [
+        ("t_final", "1"),
+        ("t_final", True),
+        ("t_final", np.True_),
+        ("control_rate", "1000"),
+        ("control_rate", True),
+        ("log_rate", "1000"),
+        ("friction_coefficient", "0.8"),
+        ("friction_coefficient", False),
+        ("rtol", True),
+        ("atol", "1e-11"),
+        ("max_wall_time", True),
+        ("slip_min_load", "1"),
+    ],
+)
+def test_settings_refuse_a_bool_or_a_string_for_a_number(robot, argument, value):
+    kind = "bool" if isinstance(value, (bool, np.bool_)) else "string"
+    fields = {"t_final": 0.1, "phase": "air", argument: value}
+    with pytest.raises(InvalidArgumentError, match=f"expected a number, got a {kind}") as info:
+        SimulationSettings(**fields)
+    assert info.value.argument == argument
+    q0 = [0.0, 0.3, 0.3, -0.3, 0.2, -0.2]
+    with pytest.raises(InvalidArgumentError) as info, warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)  # (slip_min_load: deprecated, warns first)
+        simulate(robot, lambda *a: np.zeros(3), q0, np.zeros(6), **fields)
+    assert info.value.argument == argument
+
+
+def test_settings_still_take_numpy_and_integer_numbers():
+    settings = SimulationSettings(np.float64(0.5), "air", control_rate=np.int64(500), friction_coefficient=1)
+    assert settings.t_final == 0.5 and settings.control_rate == 500.0 and settings.friction_coefficient == 1.0
+    assert type(settings.control_rate) is float
