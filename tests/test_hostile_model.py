@@ -381,3 +381,12 @@ def test_an_effort_limit_out_of_range_is_refused_naming_the_joint(effort):
     text = _joint("knee", 'effort="20"', f'effort="{effort}"')
     assert text != URDF_TEXT
     _refused(text, "knee", "effort limit")  # 1e300 and nan were a torque limit of 1e300 N m / NaN
+
+
+@pytest.mark.parametrize("value", ["1", b"1", "0.8"])
+def test_a_text_is_not_a_positive_number(value):
+    from jumpbot_pin.checks import as_positive
+
+    with pytest.raises(InvalidArgumentError) as info:  # float("1") took it for 1.0
+        as_positive(value, "friction_coefficient")
+    assert info.value.argument == "friction_coefficient" and "not a" in info.value.problem

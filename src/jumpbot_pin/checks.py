@@ -142,6 +142,8 @@ def as_positive(value, name: str, *, allow_zero: bool = False) -> float:
     """Return ``value`` as a finite positive float, or raise InvalidArgumentError (a bool is not a number)."""
     if isinstance(value, _BOOLS):
         raise InvalidArgumentError(name, "expected a finite number, not a boolean", value)
+    if isinstance(value, (str, bytes, bytearray)):  # float("1") would take a text for a number
+        raise InvalidArgumentError(name, f"expected a finite number, not a {type(value).__name__}", value)
     try:
         number = float(value)
     except (TypeError, ValueError, OverflowError):
