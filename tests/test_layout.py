@@ -20,6 +20,7 @@ LAYERS = {
     "errors": 0,
     "checks": 0,
     "numerics": 0,
+    "interrupt": 0,
     "description": 1,
     "motors": 2,
     "dynamics": 3,

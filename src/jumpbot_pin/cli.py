@@ -91,6 +91,17 @@ def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+#: What ``--out`` replaces: the output-path rule (docs/reliability.md), said in every command's help.
+OUT_HELP = (
+    "output folder: new, empty, or a previous jumpbot output (marked .jumpbot-run); any other existing "
+    "path is refused, nothing of yours is deleted"
+)
+#: What ``--html`` replaces.
+HTML_HELP = (
+    "also write a recorded 3D animation (HTML); an existing file is replaced only if empty or a page "
+    "jumpbot wrote"
+)
+
 #: The longest a simulation may run on the command line unless told otherwise, s of wall-clock time.
 DEFAULT_MAX_WALL_TIME = 600.0
 
@@ -209,8 +220,8 @@ def get_argument_parser() -> argparse.ArgumentParser:
         "its ABA is Pinocchio's, code-generated for the planar chain); python: the reference implementation; "
         "auto: compiled when built, else python (default: $JUMPBOT_ENGINE, else auto; the same jump to 1e-9)",
     )
-    jump.add_argument("--out", type=Path, default=Path("out/jump"), help="output folder (default out/jump)")
-    jump.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
+    jump.add_argument("--out", type=Path, default=Path("out/jump"), help=OUT_HELP + " (default out/jump)")
+    jump.add_argument("--html", type=Path, default=None, help=HTML_HELP)
     jump.add_argument("--view", action="store_true", help="play the jump in a live MeshCat viewer")
     jump.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     jump.add_argument(

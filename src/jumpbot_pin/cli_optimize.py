@@ -12,6 +12,8 @@ import sys
 import time
 from pathlib import Path
 
+from .cli import HTML_HELP, OUT_HELP
+
 __all__ = ["add_optimize_parser", "run_optimize"]
 
 
@@ -58,9 +60,9 @@ def add_optimize_parser(sub, positive, actuator_arguments) -> None:
     )
     p.add_argument("--plan", type=Path, default=None, help="track a saved plan.npz instead of solving")
     p.add_argument(
-        "--out", type=Path, default=Path("out/optimize"), help="output folder (default out/optimize)"
+        "--out", type=Path, default=Path("out/optimize"), help=OUT_HELP + " (default out/optimize)"
     )
-    p.add_argument("--html", type=Path, default=None, help="also write a recorded 3D animation (HTML)")
+    p.add_argument("--html", type=Path, default=None, help=HTML_HELP)
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-compare", action="store_true", help="skip simulating the hand-planned jump")
     p.add_argument(

@@ -162,7 +162,11 @@ def add_robustness_parsers(sub, positive) -> None:
         help="simulated time per trial, s (default 2.0; a success needs the robot at rest at the end)",
     )
     p.add_argument(
-        "--out", type=Path, default=Path("out/robustness"), help="output folder (default out/robustness)"
+        "--out",
+        type=Path,
+        default=Path("out/robustness"),
+        help="output folder: new or empty (a study's own with --resume); nothing of yours is replaced "
+        "(default out/robustness)",
     )
     _add_engine_arguments(p)
 
@@ -188,7 +192,12 @@ def add_robustness_parsers(sub, positive) -> None:
     )
     s.add_argument("--controller", choices=CONTROLLER_CHOICES, default="robust", help="default robust")
     s.add_argument("--actuator", choices=("re40", "ideal"), default="re40", help="motor model (default re40)")
-    s.add_argument("--out", type=Path, default=Path("out/sweep"), help="output folder (default out/sweep)")
+    s.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/sweep"),
+        help="output folder: new or empty (a sweep's own with --resume) (default out/sweep)",
+    )
     _add_engine_arguments(s)
 
 
