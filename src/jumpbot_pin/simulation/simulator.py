@@ -49,6 +49,7 @@ from .phases import HybridPhase
 from .progress import ChatterWatch
 from .result import SimulationResult
 from .settings import SimulationSettings, WorkBudget, check_start
+from .time_stepping import TIME_STEP, WALL_CHECK_EVERY, Tumble
 
 __all__ = ["Controller", "HybridSimulator", "SimulationSettings", "robot_phases", "simulate"]
 
@@ -58,6 +59,14 @@ H_MIN = 1e-13
 MAX_SAME_TIME_EVENTS = 50
 #: accepted steps per control (or log) period, on average, before the run is given up.
 MAX_STEPS_PER_SAMPLE = 100
+
+
+class _Falling(Exception):
+    """Raised inside the loop when a named point reaches the floor and the run does not stop on "fall"."""
+
+    def __init__(self, time: float, q: np.ndarray, v: np.ndarray) -> None:
+        super().__init__("fall")
+        self.time, self.q, self.v = time, q, v
 
 
 class _Stop(Exception):
@@ -102,7 +111,10 @@ class HybridSimulator:
         self.budget = WorkBudget(settings, self.max_steps)
         self.checkpoint = self.budget.checkpoint  # the budget is checked once self.steps passes it
         self.same_time_events, self.last_event_time = 0, -1.0
+        self.tumbled: Tumble | None = None  # the time steps after a fall, once it happened
         self.chatter = ChatterWatch(1.0 / self.rate)
+        #: a fall does not end the run: it goes on by time steps (:mod:`.time_stepping`)
+        self.tumbles = EventKind.FALL not in self.stop_on
         self.fast = None
         if engine == "compiled" and self.sampled and EventKind.TORQUE_LIMIT not in self.stop_on:
             # (the compiled jump law is called directly only when it is the controller itself, not wrapped)
@@ -113,9 +125,8 @@ class HybridSimulator:
     def run(self, q0: np.ndarray, v0: np.ndarray) -> SimulationResult:
         """Simulate from the air-coordinate state (q0 (6,), v0 (6,)) to t_final or a stopping event."""
         t_final = self.settings.t_final
-        t, n_samples, next_sample, next_progress = 0.0, 0, 0.0, 0.0
+        t = 0.0
         self.budget.start()
-        h = min(1e-4, 1.0 / self.rate)
         phase = self.phases[self.settings.phase]
         y = phase.state_of(q0, v0)
         reset_controller(self.controller, 0.0, phase.phase, q0.copy(), v0.copy())
@@ -127,34 +138,11 @@ class HybridSimulator:
             if not self.sampled:
                 phase.stepper.rhs(0.0, y)
                 self.account_clips(0.0, y)
-            y = self.enter(0.0, phase, y)  # (it follows itself: its latches are all clear)
-            fast = self.fast
-            while True:
-                kind = None if fast is None else fast.kind_of(self.phase)
-                if kind is not None:  # the compiled loop, back at this loop's top (see fast_path.py)
-                    t_return = next_progress if self.progress is not None else math.inf
-                    status, t, y, h, n_samples = fast.run(kind, t, y, h, n_samples, t_return)
-                    next_sample = n_samples / self.rate
-                    if status == CHECK:  # (the budget was checked: on in the compiled loop)
-                        continue
-                    if status == STEP_ONSET:
-                        t, y = self.event_in_step(*fast.onset_step(), located=fast.located())
-                        continue
-                    if status == SAMPLE_ONSET:
-                        q, v = self.phase.air_state(y)
-                        y = self.after_command(t, y, q, v, fast.before_sample())
-                if t >= next_sample:
-                    y = self.sample(t, y, n_samples)
-                    n_samples += 1
-                    next_sample = n_samples / self.rate
-                    if self.progress is not None and t >= next_progress:
-                        self.progress(t, t_final)
-                        next_progress = t + 0.01 * t_final
-                if t >= t_final:
-                    break
-                t, y, h = self.advance(t, y, h, min(next_sample, t_final))
-            if not self.log.has_row(t, self.phase.phase):
-                self.log_state(t, self.phase, y)
+            try:
+                y = self.enter(0.0, phase, y)  # (it follows itself: its latches are all clear)
+                t = self.loop(y)
+            except _Falling as fall:
+                t = self.tumble(fall.time, fall.q, fall.v)
             reason = "t_final"
         except _Stop as stop:
             reason, t = stop.kind, stop.time
@@ -164,6 +152,118 @@ class HybridSimulator:
         check = None if self.settings.max_wall_time is None else lambda: self.budget.check_wall_time(t)
         derive = None if self.fast is None else self.fast.derived_quantities
         return self.log.result(self.robot, self.settings.to_json(q0, v0), check=check, derive=derive)
+
+    def loop(self, y: np.ndarray) -> float:
+        """The event-driven loop from t = 0 (state y) to t_final; the time it ends at.
+
+        A fall not stopped on leaves it by ``_Falling`` (the run goes on in :meth:`tumble`); ``samples``
+        counts the samples taken so far.
+        """
+        t_final = self.settings.t_final
+        t, n_samples, next_sample, next_progress = 0.0, 0, 0.0, 0.0
+        h = min(1e-4, 1.0 / self.rate)
+        self.samples, self.next_progress = 0, 0.0  # (read by tumble when a fall leaves this loop)
+        fast = self.fast
+        while True:
+            kind = None if fast is None else fast.kind_of(self.phase)
+            if kind is not None:  # the compiled loop, back at this loop's top (see fast_path.py)
+                t_return = next_progress if self.progress is not None else math.inf
+                status, t, y, h, n_samples = fast.run(kind, t, y, h, n_samples, t_return)
+                self.samples = n_samples
+                next_sample = n_samples / self.rate
+                if status == CHECK:  # (the budget was checked: on in the compiled loop)
+                    continue
+                if status == STEP_ONSET:
+                    t, y = self.event_in_step(*fast.onset_step(), located=fast.located())
+                    continue
+                if status == SAMPLE_ONSET:
+                    q, v = self.phase.air_state(y)
+                    y = self.after_command(t, y, q, v, fast.before_sample())
+            if t >= next_sample:
+                y = self.sample(t, y, n_samples)
+                n_samples += 1
+                self.samples = n_samples
+                next_sample = n_samples / self.rate
+                if self.progress is not None and t >= next_progress:
+                    self.progress(t, t_final)
+                    next_progress = t + 0.01 * t_final
+                self.next_progress = next_progress
+            if t >= t_final:
+                break
+            t, y, h = self.advance(t, y, h, min(next_sample, t_final))
+        if not self.log.has_row(t, self.phase.phase):
+            self.log_state(t, self.phase, y)
+        self.next_progress = next_progress
+        return t
+
+    def tumble(self, t: float, q: np.ndarray, v: np.ndarray) -> float:
+        """The rest of the run after a fall, by Moreau–Jean time steps (:mod:`.time_stepping`) to t_final.
+
+        The controller is asked at its samples (a continuous one at every step) with the rows' phase (what
+        the foot does), a row is logged at every sample (log time), its forces the last step's means; the
+        events of new contacts are logged as they happen and end the run if it stops on them. Returns the
+        time the run ends at.
+        """
+        settings, actuation, log = self.settings, self.actuation, self.log
+        t_final, period = settings.t_final, 1.0 / self.rate
+        floor = self.phases.floor
+        tumble = Tumble(self.robot, settings.friction_coefficient, floor.stop_coordinates, q, v)
+        self.tumbled = tumble
+        n_samples = self.samples
+        next_progress = self.next_progress
+        tau = np.zeros(6)
+
+        def command(t: float) -> None:
+            actuation.update(t, tumble.phase(), q.copy(), v.copy())
+            self.account_tumble_clips(t, tumble, q, v)
+
+        def held() -> np.ndarray:
+            tau[3:] = actuation.applied(v[3:].tolist()) if actuation.speed_dependent else actuation.tau
+            return tau
+
+        if not self.sampled:
+            command(t)
+        logged = len(log.events)
+        while True:
+            t_sample = n_samples * period
+            if t >= t_sample * (1.0 - 1e-15) and n_samples * period <= t_final:
+                if self.sampled and n_samples > 0:
+                    command(t)
+                log.row(t, tumble.phase(), q.copy(), v.copy(), tumble.forces())
+                n_samples += 1
+                if self.progress is not None and t >= next_progress:
+                    self.progress(t, t_final)
+                    next_progress = t + 0.01 * t_final
+                continue
+            if t >= t_final:
+                break
+            t_stop = min(t_sample, t_final)
+            if self.sampled:
+                t, q, v = tumble.advance(t, q, v, held(), t_stop, log)
+            else:  # a continuous controller: asked at every step
+                while t < t_stop:
+                    command(t)
+                    t, q, v = tumble.advance(t, q, v, held(), min(t + TIME_STEP, t_stop), log)
+            if len(log.events) > logged:
+                stop = next((e.kind for e in log.events[logged:] if e.kind in self.stop_on), None)
+                logged = len(log.events)
+                if stop is not None:
+                    log.row(t, tumble.phase(), q.copy(), v.copy(), tumble.forces())
+                    raise _Stop(stop, t)
+            if tumble.steps % WALL_CHECK_EVERY < 2:
+                self.budget.check_wall_time(t)
+        if not log.has_row(t, tumble.phase()):
+            log.row(t, tumble.phase(), q.copy(), v.copy(), tumble.forces())
+        return t
+
+    def account_tumble_clips(self, t: float, tumble, q: np.ndarray, v: np.ndarray) -> None:
+        """"torque_limit" for each motor whose clipping starts (the time steps' form of account_clips)."""
+        starts = self.actuation.count_clips()
+        for details in starts:
+            self.log.event(t, EventKind.TORQUE_LIMIT, details)
+        if starts and EventKind.TORQUE_LIMIT in self.stop_on:
+            self.log.row(t, tumble.phase(), q.copy(), v.copy(), tumble.forces())
+            raise _Stop(EventKind.TORQUE_LIMIT, t)
 
     def sample(self, t: float, y: np.ndarray, n: int) -> np.ndarray:
         """A control sample (or log time): new held torque, a row, clip counts, torque-dependent guards."""
@@ -333,6 +433,8 @@ class HybridSimulator:
                 logged_row = True
             if stop is None and guard.kind in self.stop_on:
                 stop = guard.kind
+        if stop is None and self.tumbles and any(phase.guards[i].kind is EventKind.FALL for i in onsets):
+            raise _Falling(t, *phase.air_state(y))  # (a reset that fired with it is the time steps' to make)
         if reset is not None:
             return self.switch(t, y, dy, *reset, stop=stop, at_sample=at_sample)
         if stop is not None:
