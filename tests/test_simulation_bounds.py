@@ -1,8 +1,9 @@
 """The simulator's bounds on work that makes no progress, and on its arguments (issue 30: items 5, 21, 22).
 
-- A run whose contacts chatter (constant torques pressing two joints into their stops: each impact releases
-  the other stop, microseconds apart) ends in SimulationError within a fraction of a second of wall time on
-  both engines, whatever t_final (before: the step budget, 6000 steps at 0.05 s, 200 000 at 2 s, minutes).
+- Constant torques pressing two joints into their stops (issue 30 saw each impact release the other stop,
+  microseconds apart, until the chatter bound stopped the run): since issue 23 the two stops strike in turn
+  a few times with ever smaller speeds, then both hold; the run reaches its fall on both engines within a
+  fraction of a second of wall time, whatever t_final.
 - A run whose steps stop advancing simulated time ends at the stall window, on both engines.
 - The paper's jump law run continuously (control_rate=None) lifts off at the end of its push-off and lands
   (before: "51 events in a row without time advancing" at the push-off's end).
@@ -46,9 +47,11 @@ from jumpbot_pin.errors import SimulationError
 robot = load(actuators="ideal")
 start = time.perf_counter()
 try:
-    simulate(robot, lambda *a: np.full(3, 20.0), [0, 0.3, 0.2, -0.5, 0.9, -0.4], np.zeros(6),
-             float(sys.argv[2]), "air", engine=sys.argv[1])
-    out = {"error": None}
+    result = simulate(robot, lambda *a: np.full(3, 20.0), [0, 0.3, 0.2, -0.5, 0.9, -0.4], np.zeros(6),
+                      float(sys.argv[2]), "air", engine=sys.argv[1])
+    events = [(t, str(k), d.get("joint"), d.get("velocity"))
+              for t, k, d in result.events if k != "torque_limit"]
+    out = {"error": None, "events": events}
 except SimulationError as error:
     out = {"error": type(error).__name__, "message": str(error), "time": error.time}
 out["wall"] = time.perf_counter() - start
@@ -58,7 +61,8 @@ print(json.dumps(out))
 
 @pytest.mark.parametrize("t_final", [0.05, 2.0])
 @pytest.mark.parametrize("engine", ENGINES)
-def test_joints_pressed_into_their_stops_chatter_and_stop_within_a_second(engine, t_final):
+def test_joints_pressed_into_their_stops_both_hold(engine, t_final):
+    """Old: 363 stop impacts and 362 releases from 0.0452 s on, then the chatter error; now both hold."""
     try:
         done = subprocess.run(
             [sys.executable, "-c", PRESSED, engine, str(t_final)],
@@ -68,17 +72,22 @@ def test_joints_pressed_into_their_stops_chatter_and_stop_within_a_second(engine
             check=False,
         )
     except subprocess.TimeoutExpired:
-        pytest.fail(f"the chattering run was still going after {SUBPROCESS_TIMEOUT:g} s of wall time")
+        pytest.fail(f"the pressed run was still going after {SUBPROCESS_TIMEOUT:g} s of wall time")
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    assert out["error"] == "SimulationError", out
+    assert out["error"] is None, out
     assert out["wall"] < WALL_BOUND, out
-    message = out["message"]
-    assert "chatter" in message and "cannot progress" in message, message
-    # what repeats: the two stops, engaged and released in turn
-    assert "joint_stop ankle upper" in message and "joint_stop hip upper" in message, message
-    assert "stop_release" in message, message
-    assert 0.04 < out["time"] < 0.05, out  # (the chatter starts at 0.0452 s)
+    events = out["events"]
+    burst = [e for e in events if 0.043 <= e[0] <= 0.046 and e[1] in ("joint_stop", "stop_release")]
+    # the ankle and the hip strike in turn with falling speeds (each impact over both stops together) ...
+    speeds = [abs(e[3]) for e in burst if e[1] == "joint_stop"]
+    assert 3 <= len(speeds) <= 10 and all(b < a for a, b in zip(speeds, speeds[1:], strict=False)), burst
+    # ... and from the last one on both stay engaged: no release while they are pressed
+    last = max(e[0] for e in burst)
+    assert not [e for e in events if e[0] > last and e[1] == "stop_release"], events
+    assert {e[2] for e in burst if e[1] == "joint_stop"} == {"ankle", "hip"}
+    if t_final > 1.0:
+        assert events[-1][1] == "end" and events[-2][1] == "fall", events[-3:]
 
 
 def test_the_chatter_window_ignores_the_campaigns_bursts():

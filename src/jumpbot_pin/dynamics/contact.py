@@ -24,10 +24,30 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-__all__ = ["TipContact", "pad_ground_state"]
+__all__ = ["TipContact", "metric_projection", "pad_ground_state"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _XZ = [0, 2]
+
+
+def metric_projection(minv: np.ndarray, rows: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(v⁺ (n,), λ (m,)): v (n,) projected onto J v = 0 in the mass metric, and the impulse that does it.
+
+    v⁺ = v − M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹ J v (minv = M⁻¹ (n, n), J = ``rows`` (m, n) independent),
+    λ = −(J M⁻¹ Jᵀ)⁻¹ J v: the plastic impact of the rows J, the velocity nearest v in kinetic energy on the
+    constraints. It never raises the kinetic energy: ½ v⁺ᵀ M v⁺ = ½ vᵀ M v − ½ (J v)ᵀ (J M⁻¹ Jᵀ)⁻¹ (J v).
+    (Zeroing coordinates one at a time instead can raise it.)
+    """
+    if len(rows) == 0:
+        return v.copy(), np.zeros(0)
+    minv_jt = minv @ rows.T
+    delassus = rows @ minv_jt
+    rate = rows @ v
+    try:
+        lam = np.linalg.solve(delassus, -rate)
+    except np.linalg.LinAlgError:
+        lam = -np.linalg.lstsq(delassus, rate, rcond=None)[0]
+    return v + minv_jt @ lam, lam
 
 
 def pad_ground_state(q_ground: np.ndarray, v_ground: np.ndarray, pivot) -> tuple[np.ndarray, np.ndarray]:

@@ -23,6 +23,7 @@ __all__ = [
     "GUARD_OFFSET",
     "POINTS",
     "VELOCITY_TOLERANCE",
+    "ZENO_VELOCITY",
     "ContactMode",
     "ContactSolution",
     "PointContact",
@@ -38,6 +39,13 @@ FORCE_TOLERANCE = 1e-10
 #: N, m, rad, m/s: the contact guards' offset — five times the tolerance, so that a mode the switch accepts
 #: starts with its force guards > 0, and a guard's event breaks its condition by this much
 GUARD_OFFSET = 5.0 * FORCE_TOLERANCE
+
+#: m/s (rad/s for a stop): the Zeno cut-off. A constraint touching the floor (at its stop) that separates
+#: slower than this after an impact, or at any switch, is made persistent: its velocity is projected to zero
+#: with the mass metric. sqrt(2 g GAP_TOLERANCE), g = 9.81 m/s²: a row leaving this slowly under gravity
+#: rises less than the gap tolerance before it comes back, so it cannot be told apart from one at rest, and
+#: letting it go would only start an accumulation of ever smaller impacts (about 1.4e-4).
+ZENO_VELOCITY = (2.0 * 9.81 * GAP_TOLERANCE) ** 0.5
 
 POINTS = ("tip", "heel")
 

@@ -31,9 +31,18 @@ point's |F_x| ≤ μ F_z; a sliding point's tangential acceleration (velocity af
 its slip direction; a point on the floor that is ``off`` does not accelerate (move) into it; an engaged stop
 pushes the joint inwards only; a stop that is free does not let the joint move (accelerate) out of its range.
 (A point already slipping slides the way it moves, whatever its deceleration.)
-:meth:`FloorContacts.select` tries the modes allowed by the state in a fixed order (stick before slide
-before off; stops engaged before free) and returns the first consistent one, or, when none is, the least
-violating (reported with its violation).
+:meth:`FloorContacts.select` tries the modes allowed by the state in a fixed order and returns the first
+consistent one, or, when none is, the least violating (reported with its violation). The order: fewest
+constraints released first (every touching point and every stop at its limit held), then stick before
+slide before off; so a constraint is let go only when every mode holding it (and all the others the state
+allows) breaks a condition — in a frictionless problem exactly when its held force has the wrong sign.
+
+**The active set and the Zeno cut-off.** Every constraint that touches geometrically (a point within
+``GAP_TOLERANCE`` of the floor, a joint within it of its stop) is in the set of a switch, whatever its
+velocity. :meth:`FloorContacts.persist` projects the velocity, with the mass metric, onto the rows of that
+set that separate (or approach) slower than ``ZENO_VELOCITY``: those contacts are made persistent instead of
+being let go with a speed too small to leave the gap tolerance (which would start an accumulation of ever
+smaller impacts, each one releasing the constraint the previous one had held).
 """
 
 from __future__ import annotations
@@ -46,11 +55,13 @@ import pinocchio as pin
 
 from ..checks import as_coordinates, as_vector, is_real
 from ..errors import InvalidArgumentError, SimulationError
+from .contact import metric_projection
 from .contact_mode import (
     FORCE_TOLERANCE,
     GAP_TOLERANCE,
     POINTS,
     VELOCITY_TOLERANCE,
+    ZENO_VELOCITY,
     ContactMode,
     ContactSolution,
     PointContact,
@@ -62,6 +73,7 @@ __all__ = [
     "FORCE_TOLERANCE",
     "GAP_TOLERANCE",
     "VELOCITY_TOLERANCE",
+    "ZENO_VELOCITY",
     "ContactMode",
     "ContactSolution",
     "FloorContacts",
@@ -308,7 +320,49 @@ class FloorContacts:
                 continue  # a rigid flat foot sticks or slides as one body
             for stops in itertools.product(*stop_options):
                 modes.append(ContactMode(tip, heel, tuple(sorted(s for s in stops if s is not None))))
+        touching = {name for name in POINTS if options[name][0] is not PointContact.OFF}
+
+        def released(mode: ContactMode) -> int:
+            off = sum(1 for name in touching if not mode.point(name).down)
+            return off + len(stop_options) - len(mode.stops)
+
+        modes.sort(key=released)  # (stable: stick before slide before off among as many released)
         return modes
+
+    def persistent_rows(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """The rows (m, 6) of the constraints touching at q whose speed |J q̇| is at most ``ZENO_VELOCITY``.
+
+        The normal (z) row of each point within ``GAP_TOLERANCE`` of the floor, e_k for each joint within it
+        of a stop (see the module).
+        """
+        rows = []
+        for name in POINTS:
+            position, velocity = self.point_state(name, q, v)
+            if position[1] <= GAP_TOLERANCE and abs(velocity[1]) <= ZENO_VELOCITY:
+                rows.append(self.rows(name, q, v)[0][1])
+        for k in self.stop_coordinates:
+            for _ in self.stops_at(k, q, v, impact=True):
+                if abs(v[k]) <= ZENO_VELOCITY:
+                    row = np.zeros(6)
+                    row[k] = 1.0
+                    rows.append(row)
+        return np.array(rows).reshape(-1, 6)
+
+    def persist(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """q̇ (6,) with the slow rows of the active set made persistent (the Zeno cut-off, see the module).
+
+        v projected with the mass metric onto J v = 0 for :meth:`persistent_rows`: an impulse at most the
+        rows' effective mass × ``ZENO_VELOCITY``, which never raises the kinetic energy. v itself (a copy)
+        when those rows are already at rest.
+        """
+        rows = self.persistent_rows(q, v)
+        if len(rows) == 0 or not np.any(rows @ v):
+            return v.copy()
+        return metric_projection(pin.computeMinverse(self.model, self.data, q), rows, v)[0]
+
+    def held_rows(self, mode: ContactMode, q: np.ndarray) -> np.ndarray:
+        """The independent velocity rows (m, 6) ``mode`` holds at q (a flat foot: tip x, tip z, heel z)."""
+        return self._system(mode, q, np.zeros(6), True)[0]
 
     def select(
         self,

@@ -8,9 +8,9 @@ y = (q1 … q6, q̇1 … q̇6) (12,), and
     ẏ = (q̇, q̈),   q̈ = ABA(q, q̇, τ) + M⁻¹ Wᵀ λ,   λ = −(J M⁻¹ Wᵀ)⁻¹ (J ABA(q, q̇, τ) + γ)
 
 with the mode's rows (see :mod:`~jumpbot_pin.dynamics.foot_contact`). After every accepted step the state is
-put back on the mode's constraint manifold in closed form (``project``): held points on the floor (z = 0) and
-at their anchor (sticking), the flat foot at its angle, engaged joints at their stop, with the matching
-velocities, so the constraints do not drift.
+put back on the mode's constraint manifold (``project``): in closed form for the positions (held points on the
+floor (z = 0) and at their anchor (sticking), the flat foot at its angle, engaged joints at their stop), by
+the mass-metric projection for the velocities, so the constraints do not drift and T never rises.
 
 :class:`ContactGuards` is the one guard family of contacts and stops, laid out from a phase's mode; every
 value is > 0 while nothing happens, and each guard's reset is the :class:`~.contact_switch.ContactSwitch`:
@@ -36,6 +36,7 @@ from functools import partial
 import numpy as np
 import pinocchio as pin
 
+from ..dynamics.contact import metric_projection
 from ..dynamics.contact_mode import GUARD_OFFSET
 from ..dynamics.foot_contact import POINTS, ContactMode, FloorContacts, PointContact
 from ..dynamics.jumpbot import AIR_JOINTS, Jumpbot
@@ -108,27 +109,43 @@ class ContactPhase(HybridPhase):
         return y[:6]
 
     def project(self, y: np.ndarray) -> None:
-        """Put y (12,) on the mode's position and velocity constraints, in place (see the module)."""
+        """Put y (12,) on the mode's position and velocity constraints, in place (see the module).
+
+        Positions in closed form; velocities by the mass-metric projection onto the held rows J,
+        q̇ ← q̇ − M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹ J q̇, which never raises the kinetic energy (zeroing the held coordinates
+        one at a time can raise it by ~1e-6 relative).
+        """
         mode, floor = self.mode, self.floor
         q, v = y[:6], y[6:]
         tip, heel = mode.tip, mode.heel
         if tip.down and heel.down:
-            q[1], q[2], v[1], v[2] = 0.0, self.foot_angle, 0.0, 0.0
+            q[1], q[2] = 0.0, self.foot_angle
             if tip is PointContact.STICK:
-                q[0], v[0] = self.anchors["tip"][0], 0.0
+                q[0] = self.anchors["tip"][0]
         elif tip.down:
-            q[1], v[1] = 0.0, 0.0
+            q[1] = 0.0
             if tip is PointContact.STICK:
-                q[0], v[0] = self.anchors["tip"][0], 0.0
+                q[0] = self.anchors["tip"][0]
         elif heel.down:
             rx, rz = floor.heel_offset(q[2])
-            q[1], v[1] = -rz, -rx * v[2]
+            q[1] = -rz
             if heel is PointContact.STICK:
-                q[0], v[0] = self.anchors["heel"][0] - rx, rz * v[2]
+                q[0] = self.anchors["heel"][0] - rx
         for stop in mode.stops:
             k = stop.coordinate
             q[k] = floor.upper[k] if stop.bound > 0 else floor.lower[k]
-            v[k] = 0.0
+        rows = floor.held_rows(mode, q)
+        if len(rows) and np.any(rows @ v):
+            minv = pin.computeMinverse(self.model, self.data, q)
+            v[:] = metric_projection(minv, rows, v)[0]
+        for stop in mode.stops:  # (exactly: the projection leaves them at round-off)
+            v[stop.coordinate] = 0.0
+        if tip.down:
+            v[1] = 0.0
+            if heel.down:
+                v[2] = 0.0
+            if tip is PointContact.STICK:
+                v[0] = 0.0
 
     def contact_forces(self, t: float, y: np.ndarray, dy: np.ndarray | None = None):
         """(tip (2,), heel (2,), stop forces (k,)) of the floor and the stops at y, N (N m)."""

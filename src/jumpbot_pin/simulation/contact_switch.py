@@ -130,6 +130,7 @@ class ContactSwitch:
         self.actuation = actuation
         self.phases = phases
         self.kinetic = robot.air.kinetic_energy
+        self.energy = robot.air.energy
 
     @property
     def floor(self) -> FloorContacts:
@@ -174,6 +175,8 @@ class ContactSwitch:
     def settle(self, t, old: ContactMode, q, v, log, *, release: bool, final: bool, at_sample: bool):
         """Impact, mode choice (controller re-asked) and events from (q, v) in mode ``old``: (phase, y)."""
         floor = self.floor
+        q_left, v_left = q.copy(), v.copy()
+        events = len(log.events)
         self._put_on_floor(q, v)
         if not self.phases.options[0] and not final:  # a continuous controller: its torque at this instant
             self.actuation.update(t, old.phase, q.copy(), v.copy())
@@ -182,11 +185,14 @@ class ContactSwitch:
         asked = old.phase
         if arriving:
             impact = floor.impact(q, v)
-            self._log_impact(t, q, v, impact, arriving, log)
-            v = impact.result.copy()
+            v_after = floor.persist(q, impact.result)  # the Zeno cut-off: slow separations persist
+            self._log_impact(t, q, v, impact, v_after, arriving, log)
+            v = v_after
             if not final and impact.mode.phase != asked:  # the controller learns of the new contact at once
                 asked = impact.mode.phase
                 self.actuation.update(t, asked, q.copy(), v.copy())
+        else:
+            v = floor.persist(q, v)
         solution = self._choose(t, old, q, v, asked, release=release, final=final)
         if not solution.consistent and not final:
             # No mode is consistent (Painlevé: a slipping point whose sliding force would pull, yet free it
@@ -195,14 +201,47 @@ class ContactSwitch:
             if jam.consistent and not np.array_equal(jam.result, v):
                 stuck = [name for name in POINTS if jam.mode.point(name) is PointContact.STICK] or ["tip"]
                 x = float(floor.point_state(stuck[0], q, v)[0][0])
-                v = jam.result.copy()
+                v = floor.persist(q, jam.result)
                 point = "foot" if len(stuck) == 2 else stuck[0]
                 details = ContactDetails(point, x, jam.mode.phase, at_sample=at_sample, jam=True)
                 log.event(t, EventKind.STICK, details)
                 solution = self._choose(t, old, q, v, solution.mode.phase, release=release, final=final)
-        self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample)
         target = self.phases.for_mode(solution.mode, q)
-        return target, target.state_of(q, v)
+        y = target.state_of(q, v)
+        loss = self._conserve(q_left, v_left, target, y)
+        self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample, loss)
+        if loss < 0.0 and len(log.events) > events:  # a gain the velocity could not give back: reported
+            log.report_gain(-loss)
+        return target, y
+
+    def _conserve(self, q_left, v_left, target: HybridPhase, y: np.ndarray) -> float:
+        """The energy the switch lost (J, < 0: gained), after giving back what the positions' snap added.
+
+        The switch moves q by at most ``GAP_TOLERANCE`` (points put on the floor, joints on their stops, the
+        flat foot at its angle); against gravity and the springs of the motors' torque that changes the
+        potential energy by ~1e-9 J, more than round-off. Impulses and metric projections only ever remove
+        kinetic energy. If the whole switch would still raise T + V by ΔE > 0, the velocity of the new state
+        is scaled by sqrt(1 − ΔE/T) (every held velocity constraint is linear in q̇, so it still holds): the
+        energy is then no higher than before the switch. When T < ΔE (a robot at rest) the gain is left
+        and returned as a negative loss, which the caller reports with the switch's last event.
+        """
+        before = self.energy(q_left, v_left)
+        q, v = target.air_state(y)
+        after = self.energy(q, v)
+        gain = after - before
+        if gain > 0.0:
+            kinetic = self.kinetic(q, v)
+            if kinetic > gain:
+                half = len(y) // 2
+                y[half:] *= np.sqrt(1.0 - gain / kinetic)
+                q, v = target.air_state(y)
+                after = self.energy(q, v)
+                gain = after - before
+                if gain > 0.0:  # round-off of the scaling itself: take a few ulps more
+                    y[half:] *= 1.0 - 4.0 * np.finfo(float).eps
+                    q, v = target.air_state(y)
+                    gain = self.energy(q, v) - before
+        return float(-gain)
 
     def _put_on_floor(self, q, v) -> None:
         """Put the points that touch exactly on the floor, and joints at a stop exactly on it (q in place)."""
@@ -278,9 +317,10 @@ class ContactSwitch:
         return best[0]
 
     # -- events -------------------------------------------------------------------------------------
-    def _log_impact(self, t, q, v_before, impact: ContactSolution, arriving, log) -> None:
+    def _log_impact(self, t, q, v_before, impact: ContactSolution, v_after, arriving, log) -> None:
+        """The impact's events: impulses of its LCP; energy lost through it and the Zeno cut-off (v_after)."""
         floor = self.floor
-        loss = float(self.kinetic(q, v_before) - self.kinetic(q, impact.result))
+        loss = float(self.kinetic(q, v_before) - self.kinetic(q, v_after))
         for item in arriving:
             if item == "tip":
                 log.event(
@@ -318,7 +358,10 @@ class ContactSwitch:
                     StopDetails(AIR_JOINTS[k], side, float(limit), float(v_before[k]), float(impulse), loss),
                 )
 
-    def _log_changes(self, t, old: ContactMode, new: ContactSolution, q, v, impact, arriving, log, at_sample):
+    def _log_changes(
+        self, t, old: ContactMode, new: ContactSolution, q, v, impact, arriving, log, at_sample, loss: float
+    ):
+        """The events of the switch; ``loss``: the energy the whole switch lost (J), for zero-impulse ones."""
         floor, mode = self.floor, new.mode
         phase = mode.phase
         lifted = [name for name in POINTS if old.point(name).down and not mode.point(name).down]
@@ -328,7 +371,9 @@ class ContactSwitch:
             log.event(
                 t,
                 EventKind.LIFTOFF,
-                LiftoffDetails(float(force[0]), float(force[1]), float(q[0]), at_sample=at_sample),
+                LiftoffDetails(
+                    float(force[0]), float(force[1]), float(q[0]), at_sample=at_sample, impact=bool(arriving)
+                ),
             )
         flat_foot = old.tip.down and old.heel.down and mode.tip.down and mode.heel.down
         for name in POINTS:
@@ -340,7 +385,7 @@ class ContactSwitch:
                 kind = EventKind.TIP_LIFT if name == "tip" else EventKind.HEEL_LIFT
                 log.event(t, kind, ContactDetails(name, x, phase, at_sample=at_sample))
             elif not before.down and after.down and name not in arriving:
-                self._log_resting_strike(t, name, q, v, log)
+                self._log_resting_strike(t, name, q, v, log, loss)
             elif before.down and after.down and before is not after:
                 who = "foot" if flat_foot else name
                 if after is PointContact.STICK:
@@ -373,18 +418,17 @@ class ContactSwitch:
             k = stop.coordinate
             limit = floor.upper[k] if stop.bound > 0 else floor.lower[k]
             side = "upper" if stop.bound > 0 else "lower"
-            log.event(
-                t, EventKind.JOINT_STOP, StopDetails(AIR_JOINTS[k], side, float(limit), float(v[k]), 0.0, 0.0)
-            )
+            details = StopDetails(AIR_JOINTS[k], side, float(limit), float(v[k]), 0.0, loss)
+            log.event(t, EventKind.JOINT_STOP, details)
 
-    def _log_resting_strike(self, t, name, q, v, log) -> None:
-        """A point that reaches the floor with no speed into it (no impulse)."""
+    def _log_resting_strike(self, t, name, q, v, log, loss: float) -> None:
+        """A point that reaches the floor with no speed into it (no impulse; ``loss``: the switch's, J)."""
         position, velocity = self.floor.point_state(name, q, v)
         if name == "tip":
-            details = TouchdownDetails(float(q[0]), (float(v[0]), float(v[1])), (0.0, 0.0), 0.0)
+            details = TouchdownDetails(float(q[0]), (float(v[0]), float(v[1])), (0.0, 0.0), loss)
             log.event(t, EventKind.TOUCHDOWN, details)
         else:
             details = ImpactDetails(
-                name, float(position[0]), (float(velocity[0]), float(velocity[1])), (0.0, 0.0), 0.0
+                name, float(position[0]), (float(velocity[0]), float(velocity[1])), (0.0, 0.0), loss
             )
             log.event(t, EventKind.HEEL_STRIKE, details)

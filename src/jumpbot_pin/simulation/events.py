@@ -4,12 +4,13 @@ Every details class is a frozen dataclass and a read-only :class:`~collections.a
 object, so ``event.details["Fz"]``, ``.get("at_sample")`` and ``.items()`` read it like the plain dict that
 is saved, and two details are equal when their JSON objects are. ``to_json()`` gives that dict: the fields
 in declaration order (tuples as lists, enums as their string values), then the flags (``at_sample``,
-``immediate``, ``forced``) that are true; a false flag is left out. ``details_from_json(kind, dict)`` is the
+``immediate``, ``forced``) that are true; a false flag is left out (and ``energy_gain``, J, unless > 0).
+``details_from_json(kind, dict)`` is the
 inverse (``SimulationResult.load`` uses it, also for files written before the details were typed: their JSON
 is the same).
 
     kind          class               JSON keys                                       units
-    liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate]           N, N, m (the tip)
+    liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate] [, impact] N, N, m (the tip)
     touchdown     TouchdownDetails    x, tip_velocity [vx, vz], impulse [Px, Pz],     m, m/s, N s, J
                                       energy_loss [, forced]
     heel_strike   ImpactDetails       point, x, velocity [vx, vz], impulse [Px, Pz],  m, m/s, N s, J
@@ -28,6 +29,9 @@ is the same).
                                       (point "tip", "heel", or "foot": the flat foot as one body)
     torque_limit  TorqueLimitDetails  joint, requested, limit                         N m
     end           EndDetails          reason ("t_final" or the kind that stopped the run)
+
+Every kind but ``end`` and ``torque_limit`` may carry ``energy_gain`` (J): what the contact switch of that
+instant added to T + V and could not give back (see :class:`~.contact_switch.ContactSwitch`); absent, 0.
 """
 
 from __future__ import annotations
@@ -86,6 +90,16 @@ def flag() -> Any:
     return field(default=False, kw_only=True, metadata={"flag": True})
 
 
+def gain() -> Any:
+    """The energy a switch added that it could not give back (J, ≥ 0; keyword-only), written only when > 0.
+
+    (A switch puts points on the floor and joints on their stops, moving q by at most the gap tolerance; the
+    contact switch gives the potential energy that adds back from the kinetic energy, and reports here what
+    a robot nearly at rest could not give back.)
+    """
+    return field(default=0.0, kw_only=True, metadata={"optional": True})
+
+
 def _json_value(value: Any) -> Any:
     if isinstance(value, Enum):
         return value.value
@@ -104,7 +118,10 @@ class EventDetails(Mapping):
         out, flags = {}, {}
         for f in fields(self):  # type: ignore[arg-type]  (every subclass is a dataclass)
             value = getattr(self, f.name)
-            if not f.metadata.get("flag"):
+            if f.metadata.get("optional"):
+                if value:
+                    flags[f.name] = value
+            elif not f.metadata.get("flag"):
                 out[f.name] = _json_value(value)
             elif value:
                 flags[f.name] = True
@@ -138,6 +155,7 @@ class GuardDetails(EventDetails):
     """Details of an event found by a guard; ``at_sample``: found right after a new torque sample."""
 
     at_sample: bool = flag()
+    energy_gain: float = gain()
 
 
 @details
@@ -148,12 +166,16 @@ class LiftoffDetails(GuardDetails):
         Fx, Fz: the floor's force on the whole foot (tip and heel) just before, N.
         x: where the tip was, m.
         immediate: at once after a touchdown (Fz ≤ 0 right after the impact).
+        impact: thrown off by an impact at that instant (a joint striking its stop, the other point
+            striking the floor): the plastic impact over every touching constraint left the foot separating
+            faster than ``ZENO_VELOCITY``; Fx, Fz are the force before that impulse.
     """
 
     Fx: float
     Fz: float
     x: float
     immediate: bool = flag()
+    impact: bool = flag()
 
 
 @details
@@ -170,6 +192,7 @@ class TouchdownDetails(EventDetails):
     impulse: tuple[float, float]
     energy_loss: float
     forced: bool = flag()
+    energy_gain: float = gain()
 
 
 @details
@@ -185,6 +208,7 @@ class ImpactDetails(EventDetails):
     velocity: tuple[float, float]
     impulse: tuple[float, float]
     energy_loss: float
+    energy_gain: float = gain()
 
 
 @details
@@ -201,6 +225,7 @@ class StopDetails(EventDetails):
     velocity: float
     impulse: float
     energy_loss: float
+    energy_gain: float = gain()
 
 
 @details

@@ -11,6 +11,7 @@ applied from that instant on. At the end every row gets, from the model alone (n
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -71,8 +72,9 @@ class Log:
             np.array(actuation.applied(v[3:].tolist())) if actuation.speed_dependent else actuation.tau
         )
 
-    def rows(self, t: np.ndarray, phase: Phase, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
-             contact: np.ndarray) -> None:
+    def rows(
+        self, t: np.ndarray, phase: Phase, q: np.ndarray, v: np.ndarray, tau: np.ndarray, contact: np.ndarray
+    ) -> None:
         """Add k rows of one phase at once: t (k,), q, v (k, 6), τ (k, 3), contact (k, 4) (kept as given)."""
         self.t.extend(t.tolist())
         self.phase.extend([phase] * len(t))
@@ -91,6 +93,13 @@ class Log:
     def event(self, t: float, kind: EventKind, details: EventDetails) -> None:
         """Add an event."""
         self.events.append(Event(float(t), kind, details))
+
+    def report_gain(self, gain: float) -> None:
+        """Put ``gain`` (J > 0), energy a contact switch added and could not give back, on the last event."""
+        t, kind, details = self.events[-1]
+        if "energy_gain" in {f.name for f in dataclasses.fields(details)}:
+            gained = details.energy_gain + float(gain)
+            self.events[-1] = Event(t, kind, dataclasses.replace(details, energy_gain=gained))
 
     def has_row(self, t: float, phase: Phase) -> bool:
         """Whether the last row is at time t in ``phase``."""

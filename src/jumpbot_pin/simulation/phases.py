@@ -24,7 +24,7 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from ..dynamics.contact import pad_ground_state
+from ..dynamics.contact import metric_projection, pad_ground_state
 from ..dynamics.jumpbot import Jumpbot, Phase
 from ..numerics import DormandPrince
 from .actuation import Actuation
@@ -243,9 +243,24 @@ class PinnedPhase(HybridPhase):
         return float(self._q[0]), float(self._q[1]), float(self._q[2])
 
     def state_of(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """(q, q̇) from coordinate ``first`` on, the tip pinned at (q1, q2)."""
+        """(q, q̇) from coordinate ``first`` on, the tip pinned at (q1, q2).
+
+        q̇ is first projected onto the pinned rows (``pinned_rows``) with the mass metric of the air model,
+        q̇ ← q̇ − M⁻¹Jᵀ(J M⁻¹ Jᵀ)⁻¹ J q̇ (the velocity nearest q̇ in kinetic energy that keeps the foot still;
+        dropping the foot's rates instead can raise the kinetic energy).
+        """
         self.pin_at(q[:2])
+        rows = self.pinned_rows(q)
+        if np.any(rows @ v):
+            model, data = self.air_metric
+            v = metric_projection(pin.computeMinverse(model, data, q), rows, v)[0]
         return np.concatenate((q[self.first :], v[self.first :]))
+
+    def pinned_rows(self, q: np.ndarray) -> np.ndarray:
+        """The air model's velocity rows (first, 6) this phase holds at q: the tip's x and z."""
+        rows = np.zeros((2, 6))
+        rows[0, 0] = rows[1, 1] = 1.0
+        return rows
 
     def air_q(self, y: np.ndarray) -> np.ndarray:
         """Air configuration (6,) in a buffer of this phase."""
@@ -262,6 +277,7 @@ class GroundPhase(PinnedPhase):
     def __init__(self, robot: Jumpbot, actuation: Actuation, sampled: bool, rtol: float, atol: float):
         super().__init__(robot.ground.model, actuation.ground_tau, actuation, sampled, rtol, atol)
         self.contact = robot.contact()
+        self.air_metric = (robot.air.model, robot.air.model.createData())  # (model, data) of M⁻¹ on entry
         self.pivot = np.zeros(2)
         self._q = np.zeros(6)  # air configuration buffer, the pivot in [0:2]
 
@@ -341,11 +357,19 @@ class FlatPhase(PinnedPhase):
         self.air_model = robot.air.model
         self.air_data = self.air_model.createData()
         self.heel_x = float(heel_x)  # r_x: the heel from the tip along x on the flat foot, m
+        self.air_metric = (self.air_model, self.air_model.createData())  # (model, data) of M⁻¹ on entry
         self.pivot = np.zeros(2)
         self._q = np.zeros(6)
         self._q[2] = foot_angle
         self._v = np.zeros(6)
         self._a = np.zeros(6)
+
+    def pinned_rows(self, q: np.ndarray) -> np.ndarray:
+        """The rows the flat foot holds: tip x, tip z, heel z (0, 1, r_x) at the flat angle."""
+        rows = np.zeros((3, 6))
+        rows[0, 0] = rows[1, 1] = rows[2, 1] = 1.0
+        rows[2, 2] = self.heel_x
+        return rows
 
     def air_state(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Fresh (q (6,), v (6,)): the foot fixed flat at the pivot."""
