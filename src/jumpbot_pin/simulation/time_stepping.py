@@ -73,8 +73,12 @@ SOLVER_TOLERANCE = 1e-11
 MAX_SOLVER_ITERATIONS = 2000
 #: m (rad): how far beyond the floor (a stop) a point (a joint) may end a step before it is put back.
 POSITION_SLACK = 1e-10
+#: Gauss–Newton rounds of the position correction
+PROJECTION_ROUNDS = 8
 #: the relative tolerance (of the largest impulse) of an exact (polished) answer's conditions
 POLISH_TOLERANCE = 1e-9
+#: corrections of the polished contact state before ADMM's own answer is taken
+POLISH_ROUNDS = 12
 #: m; a point (a joint, rad) takes part in a step's problem when its gap, less twice its approach in the
 #: step, is within this.
 CANDIDATE_GAP = 1e-4
@@ -267,90 +271,122 @@ class MoreauJean:
         return np.array(result.retrieveConstraintImpulses()), int(result.iterations), bool(converged)
 
     def _polish(self, P: np.ndarray, delassus: np.ndarray, g: np.ndarray, which) -> np.ndarray | None:
-        """The exact impulses of the contact state ADMM's answer P shows, or None if they break the law.
+        """The exact impulses of the contact state ADMM's answer P shows, or None if none is found.
 
-        From P: a point with P_n > tol is held (sticking inside the cone, sliding on its edge with the sign of
-        P_t), a stop row with P > tol is held. The held rows' velocities are set to 0 exactly, solved for
-        their impulses by least squares (the minimum-norm split where the contacts are redundant: a foot or
-        a body lying flat), and the answer is kept only if it obeys Signorini, Coulomb and the stops to
-        :data:`POLISH_TOLERANCE`: the step then keeps a resting point exactly at rest (ADMM's ~1e-11 m/s
-        error would creep it into the floor, step after step).
+        From P a state: a point with P_n > tol is held (sticking inside the cone, sliding on its edge with the
+        sign of P_t), a stop row with P > tol is held. The held rows' velocities are set to 0 exactly and
+        solved for their impulses by least squares (the minimum-norm split where the contacts are redundant:
+        a foot or a body lying flat). If the answer breaks Signorini, Coulomb or a stop (to
+        :data:`POLISH_TOLERANCE`), the state is corrected (a pulling row let go, a sinking row held, a stick
+        beyond its cone made a slide, a slide driven by its friction made a stick) and solved again, at most
+        :data:`POLISH_ROUNDS` times. A resting point then stays exactly at rest (ADMM's ~1e-11 m/s error
+        would creep it into the floor step after step, and ADMM may stop short on these redundant rows).
         """
         tol = POLISH_TOLERANCE * max(1.0, float(np.abs(P).max()))
         mu = self.mu
         n = len(g)
-        held_rows, force_dirs, layout = [], [], []
+        # the state: per point None (off), 0 (stick) or ±1 (slide, P_t's sign); per stop row True (held)
+        offsets, state = [], []
         offset = 0
         for kind, _ in which:
+            offsets.append((kind, offset))
             if kind == "point":
                 pn, pt = P[offset + NORMAL], P[offset + TANGENT]
-                if pn > tol:
+                if pn <= tol:
+                    state.append(None)
+                elif abs(pt) < mu * pn - tol:
+                    state.append(0)
+                else:
+                    state.append(1.0 if pt > 0.0 else -1.0)
+                offset += POINT_ROWS
+            else:
+                state.append([bool(P[offset] > tol), bool(P[offset + 1] > tol)])
+                offset += 2
+        for _ in range(POLISH_ROUNDS):
+            held_rows, force_dirs = [], []
+            for (kind, off), st in zip(offsets, state, strict=True):
+                if kind == "point":
+                    if st is None:
+                        continue
                     normal_row = np.zeros(n)
-                    normal_row[offset + NORMAL] = 1.0
-                    if abs(pt) < mu * pn - tol:  # sticking: both rows held, two free impulses
+                    normal_row[off + NORMAL] = 1.0
+                    if st == 0:
                         tangent_row = np.zeros(n)
-                        tangent_row[offset + TANGENT] = 1.0
+                        tangent_row[off + TANGENT] = 1.0
                         held_rows += [normal_row, tangent_row]
                         force_dirs += [normal_row, tangent_row]
-                        layout.append(("stick", offset))
-                    else:  # sliding: the normal row held, P_t = s μ P_n
-                        sign = 1.0 if pt > 0.0 else -1.0
+                    else:
                         direction = normal_row.copy()
-                        direction[offset + TANGENT] = sign * mu
+                        direction[off + TANGENT] = st * mu
                         held_rows.append(normal_row)
                         force_dirs.append(direction)
-                        layout.append(("slide", offset, sign))
-                offset += POINT_ROWS
+                else:
+                    for side in range(2):
+                        if st[side]:
+                            row = np.zeros(n)
+                            row[off + side] = 1.0
+                            held_rows.append(row)
+                            force_dirs.append(row)
+            if held_rows:
+                a, w = np.array(held_rows), np.array(force_dirs)
+                lam = np.linalg.lstsq(a @ delassus @ w.T, -(a @ g), rcond=None)[0]
+                exact = w.T @ lam
             else:
-                for side in range(2):
-                    if P[offset + side] > tol:
-                        row = np.zeros(n)
-                        row[offset + side] = 1.0
-                        held_rows.append(row)
-                        force_dirs.append(row)
-                        layout.append(("stop", offset + side))
-                offset += 2
-        if not held_rows:
-            return np.zeros(n) if np.all(g >= -tol) else None
-        a, w = np.array(held_rows), np.array(force_dirs)
-        lam = np.linalg.lstsq(a @ delassus @ w.T, -(a @ g), rcond=None)[0]
-        exact = w.T @ lam
-        u = delassus @ exact + g
-        if np.abs(a @ u).max(initial=0.0) > tol:
-            return None  # the held rows cannot all be kept at rest: not this state
-        offset = 0
-        for kind, _ in which:  # Signorini on every row, Coulomb on every point
-            if kind == "point":
-                pn, pt = exact[offset + NORMAL], exact[offset + TANGENT]
-                un, ut = u[offset + NORMAL], u[offset + TANGENT]
-                if pn < -tol or un < -tol or abs(pt) > mu * pn + tol:
-                    return None
-                if pn > tol and abs(ut) > tol and pt * ut > 0.0:  # friction must oppose the slip
-                    return None
-                if pn > tol and abs(ut) > tol and abs(abs(pt) - mu * pn) > tol:
-                    return None
-                offset += POINT_ROWS
-            else:
-                if np.any(exact[offset : offset + 2] < -tol) or np.any(u[offset : offset + 2] < -tol):
-                    return None
-                offset += 2
-        return exact
+                a, exact = np.zeros((0, n)), np.zeros(n)
+            u = delassus @ exact + g
+            if np.abs(a @ u).max(initial=0.0) > tol:
+                return None  # the held rows cannot all be kept at rest: no state of this kind
+            changed = False
+            for i, ((kind, off), st) in enumerate(zip(offsets, state, strict=True)):
+                if kind == "point":
+                    pn, pt = exact[off + NORMAL], exact[off + TANGENT]
+                    un, ut = u[off + NORMAL], u[off + TANGENT]
+                    if st is None:
+                        if un < -tol:
+                            state[i], changed = 0, True
+                    elif pn < -tol:
+                        state[i], changed = None, True
+                    elif st == 0 and abs(pt) > mu * pn + tol:
+                        state[i], changed = (1.0 if pt > 0.0 else -1.0), True
+                    elif st != 0 and st * ut > tol:  # the friction drives the slip: it sticks
+                        state[i], changed = 0, True
+                else:
+                    for side in range(2):
+                        if st[side] and exact[off + side] < -tol:
+                            st[side], changed = False, True
+                        elif not st[side] and u[off + side] < -tol:
+                            st[side], changed = True, True
+            if not changed:
+                return exact
+        return None
 
     def _project(self, q: np.ndarray) -> None:
-        """Put the points under the floor (joints beyond a stop) back on it, the least move in M's metric."""
-        for _ in range(4):
+        """Put the points under the floor (joints beyond a stop) back on it, the least move in M's metric.
+
+        Gauss–Newton on the violated rows, each row once violated kept on its bound (so lifting one end of a
+        body lying on two points does not push the other under), at most :data:`PROJECTION_ROUNDS` times.
+        """
+        n = len(self.stops)
+        points: set[int] = set()
+        stops: set[int] = set()
+        for _ in range(PROJECTION_ROUNDS):
             point_rows, heights = self._point_rows(q)
             margins = self.margins(q)
+            new_points = set(np.flatnonzero(heights < -POSITION_SLACK).tolist()) - points
+            new_stops = set(np.flatnonzero(margins < -POSITION_SLACK).tolist()) - stops
+            if not new_points and not new_stops and all(
+                abs(heights[i]) <= POSITION_SLACK for i in points
+            ) and all(abs(margins[j]) <= POSITION_SLACK for j in stops):
+                return
+            points |= new_points
+            stops |= new_stops
             rows, values = [], []
-            for i in np.flatnonzero(heights < -POSITION_SLACK):
+            for i in sorted(points):
                 rows.append(point_rows[i][NORMAL]), values.append(heights[i])
-            n = len(self.stops)
-            for j in np.flatnonzero(margins < -POSITION_SLACK):
+            for j in sorted(stops):
                 row = np.zeros(6)
                 row[self.stops[j % n]] = 1.0 if j < n else -1.0
                 rows.append(row), values.append(margins[j])
-            if not rows:
-                return
             a = np.array(rows)
             minv = np.linalg.inv(self.mass_matrix(q))
             lam = np.linalg.lstsq(a @ minv @ a.T, -np.array(values), rcond=None)[0]
@@ -373,7 +409,7 @@ class MoreauJean:
 TOUCH_GAP = 1e-9
 #: m (rad): a point (a joint) that touched has left once it is this far from the floor (its stop); the
 #: hysteresis keeps a body rocking on the floor from logging a contact at every step.
-LEAVE_GAP = 1e-6
+LEAVE_GAP = 1e-3
 #: a run on time steps reads the wall clock every this many steps (``max_wall_time``)
 WALL_CHECK_EVERY = 64
 
