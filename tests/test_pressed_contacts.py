@@ -1,0 +1,185 @@
+"""Issue 23, parts 1 and 3: contacts and stops engaged while pressed; energy never rises at a switch.
+
+Before: after an impact on one stop, the other touching constraint was left separating at 1e-6…3e-5 (m/s,
+rad/s), dropped from the mode choice (which kept only constraints at rest to 1e-7), and its latched guard
+struck again at −ε: a limit cycle of impacts and releases sized by ε (the two-stops case: 150 impact/release
+pairs per stop by 0.052 s; the loaded sliding tip: 26–33 lift-offs under 20–80 N, each with a touchdown
+microseconds later; the issue's case 3: the no-progress error at 0.07 s). Velocity projections zeroed
+coordinates one at a time, which raised the kinetic energy by up to 1e-6 relative.
+
+Now (docs/contact-solvers.md): every constraint touching within the gap tolerance is in the switch's set;
+rows separating slower than ZENO_VELOCITY after an impact are made persistent (a mass-metric projection);
+the mode is the first consistent one with the fewest constraints released; every velocity projection is
+the metric one; a switch's position snap is given back from the kinetic energy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import jumpbot_pin
+from jumpbot_pin import compiled
+from jumpbot_pin.dynamics.contact import metric_projection
+from jumpbot_pin.dynamics.contact_mode import GAP_TOLERANCE, ZENO_VELOCITY
+from jumpbot_pin.dynamics.foot_contact import FloorContacts
+
+ENGINES = [
+    "python",
+    pytest.param(
+        "compiled",
+        marks=pytest.mark.skipif(not compiled.available(), reason=f"{compiled.unavailable_reason()}"),
+    ),
+]
+
+#: the two stops: a ground start lifts off, the ankle held on its upper stop, the hip pushed into its lower
+TWO_STOPS = ([0, 0, 0.45, -1.2224116, 2.25885295, -1.93644135], [5.67, -11.41, -18.38])
+#: the loaded tip: it slides under 20–80 N while the hip strikes its upper stop
+LOADED_TIP = ([0.0, 0.0, -0.2570, 0.2041, 1.1056, 0.3951], [0.62, 0.85, 15.86])
+#: the issue's case 3 (old: "no progress" at t = 0.0727 s on both engines)
+CASE3 = ([0, 0, -0.4359, -0.5351, 1.8446, 0.2819], [-8.29, -19.94, 18.94])
+
+
+def constant(robot, case, engine, t_final=0.4):
+    q0, tau = (np.array(x, dtype=float) for x in case)
+    return jumpbot_pin.simulate(
+        robot, lambda t, p, q, v: tau, q0, np.zeros(6), t_final, "ground", control_rate=None, engine=engine
+    )
+
+
+def contact_events(result):
+    return [e for e in result.events if e.kind not in ("torque_limit", "end")]
+
+
+def check_physics(robot, result):
+    """No point below −1e-9 m, no normal force below −1e-9 N, no unflagged lift-off under load."""
+    floor = FloorContacts(robot.air.model, 0.8)
+    q = np.asarray(result.q)
+    heel = q[:, 1] + np.array([floor.heel_offset(a)[1] for a in q[:, 2]])
+    assert min(q[:, 1].min(), heel.min()) >= -1e-9
+    heel_force = np.zeros_like(result.grf) if result.heel_force is None else result.heel_force
+    assert min((result.grf[:, 1] - heel_force[:, 1]).min(), heel_force[:, 1].min()) >= -1e-9
+    for t, kind, details in result.events:
+        if kind == "liftoff" and details["Fz"] > 1e-3:
+            assert details.get("impact") or details.get("at_sample"), (t, details)
+
+
+def test_the_zeno_cut_off_is_the_gap_tolerance_under_gravity():
+    assert ZENO_VELOCITY == pytest.approx(np.sqrt(2 * 9.81 * GAP_TOLERANCE))
+    assert 1e-4 < ZENO_VELOCITY < 2e-4
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_two_stops_pressed_at_once_both_hold(robot, engine):
+    """The ankle on its upper stop, the hip pushed into its lower: a few impacts in turn, then both hold."""
+    result = constant(robot, TWO_STOPS, engine)
+    events = contact_events(result)
+    assert result.end_reason == "t_final"
+    burst = [e for e in events if 0.046 <= e.time < 0.0526 and e.kind in ("joint_stop", "stop_release")]
+    strikes = [e for e in burst if e.kind == "joint_stop"]
+    assert {e.details["joint"] for e in strikes} == {"ankle", "hip"}
+    speeds = [abs(e.details["velocity"]) for e in strikes]
+    assert 3 <= len(strikes) <= 8 and all(b < a for a, b in zip(speeds, speeds[1:], strict=False)), burst
+    # from the last strike to the touchdown (0.0526 s) both stops are held: no release under their load
+    last = strikes[-1].time
+    assert not [e for e in events if last < e.time < 0.0526 and e.kind == "stop_release"], events
+    assert len(events) < 60, len(events)  # (old: 300 stop events by 0.052 s)
+    check_physics(robot, result)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_loaded_sliding_tip_stays_on_the_floor_unless_an_impact_throws_it(robot, engine):
+    """Old: 26–33 lift-offs under load, each followed by a touchdown 0.4 µs later; now a few, each thrown."""
+    result = constant(robot, LOADED_TIP, engine)
+    events = contact_events(result)
+    liftoffs = [e for e in events if e.kind == "liftoff"]
+    loaded = [e for e in liftoffs if e.details["Fz"] > 1e-3]
+    assert len(liftoffs) <= 8, liftoffs
+    for e in loaded:
+        # thrown off by a stop's impact at that instant (the plastic impact over every touching row), never
+        # released by the mode choice under load
+        assert e.details.get("impact"), e
+        assert any(s.kind == "joint_stop" and s.time == e.time for s in events), e
+    assert len([e for e in events if e.kind == "touchdown"]) <= 8
+    assert len(events) < 60, len(events)
+    check_physics(robot, result)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_the_issues_case_3_runs_to_its_end(robot, engine):
+    """Old: the no-progress error at t = 0.0727 s (thousands of stop events) on both engines."""
+    result = constant(robot, CASE3, engine)
+    assert result.end_reason in ("t_final", "fall")
+    assert len(contact_events(result)) < 300
+    check_physics(robot, result)
+
+
+def limp_drops(robot, count: int, seed: int):
+    """Zero-torque drops from 0.05–0.4 m, random postures (default stop_on: a fall ends the run)."""
+    rng = np.random.default_rng(seed)
+    floor = FloorContacts(robot.air.model, 0.8)
+    lower, upper = robot.air.limits.lower, robot.air.limits.upper
+    for _ in range(count):
+        q0 = np.zeros(6)
+        q0[2] = rng.uniform(-0.8, 1.2)
+        q0[3:] = rng.uniform(lower[3:] + 0.05, upper[3:] - 0.05)
+        q0[1] = rng.uniform(0.05, 0.4) - min(0.0, float(floor.heel(q0)[1]))
+        yield q0
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_energy_never_rises_at_a_switch_with_zero_torque(robot, engine):
+    """Across every event (left and right limits, same t) T + V rises by at most 1e-12 relative."""
+    worst = -np.inf
+    for q0 in limp_drops(robot, 6, seed=5):
+        result = jumpbot_pin.simulate(
+            robot, lambda *a: np.zeros(3), q0, np.zeros(6), 0.4, "air", control_rate=None, engine=engine
+        )
+        t, energy = result.t, result.energy
+        same = np.flatnonzero(np.diff(t) == 0.0)
+        assert len(same) > 0
+        rise = (energy[same + 1] - energy[same]) / np.maximum(np.abs(energy[same]), 1.0)
+        worst = max(worst, float(rise.max()))
+        check_physics(robot, result)
+        for e in result.events:  # what a switch could not give back is reported, and small
+            assert e.details.get("energy_gain", 0.0) < 1e-7
+    assert worst <= 1e-12, worst
+
+
+def test_the_metric_projection_never_raises_the_kinetic_energy(robot):
+    """Zeroing the held rates one at a time raises T (the old projections); the metric projection never."""
+    model = robot.air.model
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    worst_zeroed, worst_metric = -np.inf, -np.inf
+    for trial in range(400):
+        q = np.r_[
+            0.0,
+            0.0,
+            rng.uniform(-0.8, 1.2),
+            rng.uniform(model.lowerPositionLimit[3:], model.upperPositionLimit[3:]),
+        ]
+        mass = pin.crba(model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        v = np.r_[rng.uniform(-1e-7, 1e-7, 3), rng.normal(0.0, 3.0, 3)]
+        rows = np.eye(6)[:3] if trial % 2 else np.eye(6)[[int(rng.integers(3, 6))]]
+        v[np.flatnonzero(rows.any(0))] = rng.uniform(-1e-7, 1e-7, int(rows.any(0).sum()))
+        kinetic = 0.5 * v @ mass @ v
+        zeroed = v.copy()
+        zeroed[np.flatnonzero(rows.any(0))] = 0.0
+        metric = metric_projection(pin.computeMinverse(model, data, q), rows, v)[0]
+        assert np.abs(rows @ metric).max() < 1e-15
+        worst_zeroed = max(worst_zeroed, (0.5 * zeroed @ mass @ zeroed - kinetic) / kinetic)
+        worst_metric = max(worst_metric, (0.5 * metric @ mass @ metric - kinetic) / kinetic)
+    assert worst_zeroed > 1e-9  # (the defect: up to ~1e-6)
+    assert worst_metric <= 1e-14
+
+
+def test_a_small_seeded_campaign_has_no_failure():
+    """benchmarks.pressed_contacts on 6 starts (constant, PD, drops; both engines): every check holds."""
+    from benchmarks import pressed_contacts
+
+    outcomes = pressed_contacts.run(6, seed=23)
+    assert len(outcomes) == 6
+    assert not [(o.index, o.kind, o.engine, o.failures) for o in outcomes if o.failures]
