@@ -177,6 +177,7 @@ struct FastLoop {
   Vec step_y0, step_y1, step_k1;
   Mat stages;  // 7 x n
   std::vector<int> onsets;
+  int last_status = -1;  // what the last run returned (-1: none, or it raised); locate needs STEP_ONSET
 
   int run();
   // the event in the STEP_ONSET step (location.py): θ, the guards that fire, t and y there; false: let the

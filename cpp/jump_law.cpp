@@ -55,6 +55,11 @@ void Hermite::eval(double t, double* out) const {
     for (int i = 0; i < rows; ++i) out[i] = first[i];
     return;
   }
+  // (s >= intervals before int(s): a huge or NaN s is the last row, not an int overflow and a stray index)
+  if (!(s < intervals)) {
+    for (int i = 0; i < rows; ++i) out[i] = last[i];
+    return;
+  }
   const int k = int(s);
   if (k >= intervals) {
     for (int i = 0; i < rows; ++i) out[i] = last[i];
@@ -237,7 +242,7 @@ bool JumpLaw::ready(double t, int kind) {
   if (kind == AIR) return flown && mode == FLIGHT && !stop.empty();
   if (flown) {
     if (kind == GROUND) return finish_flat && !landing_height.empty();
-    return mode == STANDING && !stand.empty();
+    return mode == STANDING && !stand.empty() && !rise.empty();  // (the Python mode entry sets both)
   }
   if (t <= plan_duration) return push.intervals > 0;
   return !stop.empty();

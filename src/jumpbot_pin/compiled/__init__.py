@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import os
 import warnings
+import zlib
 
 import pinocchio as pin  # (loads libpinocchio_default.so before the extension needs it)
 
@@ -68,10 +69,21 @@ def core():
 
 
 def model_bytes(model: pin.Model) -> bytes:
-    """``model`` in Pinocchio's binary serialisation, as the core's constructors take it."""
+    """``model`` in Pinocchio's binary serialisation, as the core's constructors take it.
+
+    The archive ends in a trailer, ``b"JBPM"`` and its CRC-32 (little-endian): the constructors parse only
+    archives that arrive as written (Boost's loader can crash on a corrupted one), then check the model's
+    structure and joints (else ValueError).
+
+    Raises:
+        InvalidArgumentError: ``model`` is not a ``pinocchio.Model``.
+    """
+    if not isinstance(model, pin.Model):
+        raise InvalidArgumentError("model", "expected a pinocchio.Model", model)
     buffer = pin.serialization.StreamBuffer()
     model.saveToBinary(buffer)
-    return bytes(buffer.tobytes())
+    archive = bytes(buffer.tobytes())
+    return archive + b"JBPM" + zlib.crc32(archive).to_bytes(4, "little")
 
 
 def resolve_engine(engine: str | None) -> str:

@@ -11,10 +11,14 @@ Python through ``__call__``. ``finish="tiptoe"``'s landing stays in Python.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from ..checks import as_vector, is_real
 from ..control.jump_controller import JumpController, JumpMode
 from ..dynamics.jumpbot import Phase
+from ..errors import InvalidArgumentError
 from . import core, model_bytes
 
 __all__ = ["CompiledJumpController"]
@@ -82,11 +86,27 @@ class CompiledJumpController(JumpController):
         return self._episode.mode
 
     def __call__(self, t: float, phase: Phase, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Motor torques (3,) N m, as :meth:`JumpController.__call__` (compiled unless a mode begins)."""
+        """Motor torques (3,) N m, as :meth:`JumpController.__call__` (compiled unless a mode begins).
+
+        The arguments are checked before the compiled law reads them (its bindings refuse them too, with a
+        bare ValueError): t a finite time in s, ``phase`` a :class:`~jumpbot_pin.dynamics.jumpbot.Phase`,
+        q and v finite (6,) air coordinates and rates.
+
+        Raises:
+            InvalidArgumentError: a non-finite or non-real t, an unknown phase, q or v not finite (6,).
+        """
+        if not is_real(t) or not math.isfinite(t):
+            raise InvalidArgumentError("t", "expected a finite time (s)", t)
+        try:
+            phase = Phase(phase)
+        except (ValueError, TypeError):
+            names = [p.value for p in Phase]
+            raise InvalidArgumentError("phase", f"expected one of {names}", phase) from None
+        q, v = as_vector(q, 6, "q"), as_vector(v, 6, "v")
         law = self.compiled_law
         kind = KIND.get(phase)
         if kind is not None and law.ready(t, kind):
-            q, v = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(v, dtype=float)
+            q, v = np.ascontiguousarray(q), np.ascontiguousarray(v)
             out = law.torque(t, kind, q, v)
             if out is not None:
                 return out
