@@ -110,12 +110,18 @@ def test_the_chatter_window_ignores_the_campaigns_bursts():
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_steps_that_stop_advancing_time_end_at_the_stall_window(robot, engine, monkeypatch):
-    """The stall window is checked on both engines' steps (its span made huge: an ordinary flight stalls)."""
+    """The stall window is checked on both engines' steps (its span made huge: an ordinary flight stalls).
+
+    The flight (thrown up at 5 m/s from 3 m: 1.44 s, more than STALL_STEPS steps of at most the 1 ms sample)
+    reaches the window before it lands; without the window the run would end at its fall, with no error.
+    (It used to be kept going past the landing by ``stop_on=()``; a fall now goes on by time steps.)
+    """
     monkeypatch.setattr(progress, "STALL_SPAN", 1e3)
-    q0 = np.array([0.1, 3.0, 0.3, -0.4, 0.6, -0.3])  # (high: a flight of more than a second)
+    q0 = np.array([0.1, 3.0, 0.3, -0.4, 0.6, -0.3])
+    v0 = np.array([0.0, 5.0, 0.0, 0.0, 0.0, 0.0])
     with pytest.raises(SimulationError, match="the integration stalls: 1000 steps advanced") as info:
-        simulate(robot, lambda *a: np.zeros(3), q0, np.zeros(6), 5.0, "air", stop_on=(), engine=engine)
-    assert "cannot progress" in str(info.value) and info.value.time < 5.0
+        simulate(robot, lambda *a: np.zeros(3), q0, v0, 5.0, "air", engine=engine)
+    assert "cannot progress" in str(info.value) and info.value.time < 1.4  # (in the flight)
 
 
 def test_an_ordinary_run_is_not_a_stall(robot):
