@@ -288,3 +288,27 @@ def test_ctrl_c_at_any_moment_of_a_jump_is_one_line_and_exit_130(tmp_path):
         assert len(err.strip().splitlines()) == 1 and "interrupted" in err, (delay, err)
         assert _tree(out) == before, delay
     assert _hidden(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_real_solve_is_one_line_exit_130_and_the_folder_kept(tmp_path):
+    """SIGINT 1 s and 3 s into ``jumpbot optimize`` (IPOPT catches it): 130, one line, nothing changed."""
+    pytest.importorskip("casadi")
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    before = _tree(out)
+    argv = [sys.executable, "-m", "jumpbot_pin", "optimize", "--actuator", "ideal", "--nodes", "8", "6", "6"]
+    argv += ["--no-plots", "--no-compare", "--quiet", "--out", str(out)]
+    for delay in (1.0, 3.0):
+        process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while not (tmp_path / ".out.lock").exists() and process.poll() is None:
+            assert time.monotonic() < deadline, "the command never took its folder"
+            time.sleep(0.005)
+        time.sleep(delay)
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=120)
+        assert process.returncode == 130, (delay, err)
+        assert err.strip().splitlines() == ["jumpbot: interrupted; the output folder is as it was"], err
+        assert _tree(out) == before, delay
+    assert _hidden(tmp_path) == []

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
 from collections.abc import Callable
 
@@ -57,7 +59,8 @@ def optimize_jump(
         opti.callback(report)
     start = time.perf_counter()
     try:
-        solution = opti.solve()
+        with _without_interrupt_warnings():
+            solution = opti.solve()
     except RuntimeError:
         solution = opti.debug
     solve_time = time.perf_counter() - start
@@ -83,6 +86,50 @@ def optimize_jump(
     )
     values = {name: np.atleast_2d(solution.value(var)) for name, var in nlp.variables.items()}
     return _plan(nlp, values, report)
+
+
+class _DropInterruptWarnings:
+    """A stand-in for ``sys.stderr`` that drops CasADi's ``KeyboardInterruptException`` warning lines.
+
+    CasADi reports a Ctrl-C caught inside an evaluation as a warning on stderr before IPOPT stops with
+    ``User_Requested_Stop``; the command line reports the interrupt itself, in one line.
+    """
+
+    def __init__(self, stream) -> None:
+        self.stream = stream
+        self.pending = ""
+
+    def write(self, text: str) -> int:
+        self.pending += text
+        *lines, self.pending = self.pending.split("\n")
+        for line in lines:
+            if "KeyboardInterruptException" not in line:
+                self.stream.write(line + "\n")
+        if self.pending and "\r" in self.pending:  # a progress line: show it now
+            self.stream.write(self.pending)
+            self.pending = ""
+        return len(text)
+
+    def flush(self) -> None:
+        if self.pending and "KeyboardInterruptException" not in self.pending and "CasADi" not in self.pending:
+            self.stream.write(self.pending)
+            self.pending = ""
+        self.stream.flush()
+
+    def __getattr__(self, name):
+        return getattr(self.stream, name)
+
+
+@contextlib.contextmanager
+def _without_interrupt_warnings():
+    """``sys.stderr`` without CasADi's interrupt warnings for the duration of a solve."""
+    previous = sys.stderr
+    sys.stderr = _DropInterruptWarnings(previous)
+    try:
+        yield
+    finally:
+        sys.stderr.flush()
+        sys.stderr = previous
 
 
 def _violation(opti, solution) -> float:
