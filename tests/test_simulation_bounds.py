@@ -20,7 +20,7 @@ import warnings
 import numpy as np
 import pytest
 
-from jumpbot_pin import compiled, simulate
+from jumpbot_pin import compiled, load, simulate
 from jumpbot_pin.errors import InvalidArgumentError, SimulationError
 from jumpbot_pin.jump.run import run_jump
 from jumpbot_pin.simulation import progress
@@ -90,13 +90,15 @@ def test_joints_pressed_into_their_stops_both_hold(engine, t_final):
         assert events[-1][1] == "end" and events[-2][1] == "fall", events[-3:]
 
 
+class Event:
+    """A stand-in for a logged event: a stop struck (or released) at ``velocity`` rad/s."""
+
+    def __init__(self, kind, joint, velocity=0.0):
+        self.kind, self.details = kind, {"joint": joint, "bound": "upper", "velocity": velocity}
+
+
 def test_the_chatter_window_ignores_the_campaigns_bursts():
     """Three instants in a microsecond, then quiet: no error; CHATTER_SWITCHES instants at once: the error."""
-
-    class Event:
-        def __init__(self, kind, joint):
-            self.kind, self.details = kind, {"joint": joint, "bound": "upper"}
-
     watch = progress.ChatterWatch(1e-3)
     events = []
     for k in range(3 * progress.CHATTER_SWITCHES):  # one instant every 10 µs: 20 span 0.19 ms > 0.1 ms
@@ -106,6 +108,93 @@ def test_the_chatter_window_ignores_the_campaigns_bursts():
         for k in range(progress.CHATTER_SWITCHES):
             events.append(Event("joint_stop", "hip"))
             watch.logged(1.0 + 1e-7 * k, events, len(events) - 1, 1e-4)
+
+
+def _cascade(watch, ratio, cycles, t0=0.0):
+    """Cycles 1 µs apart of a hip strike releasing the knee, then a knee strike; speeds × ratio a cycle."""
+    events = []
+    for k in range(cycles):
+        speed = 0.03 * ratio**k
+        t = t0 + 2e-6 * k
+        events += [Event("joint_stop", "hip", speed), Event("stop_release", "knee")]
+        watch.logged(t, events, len(events) - 2, 1e-4)
+        events.append(Event("joint_stop", "knee", 0.5 * speed))
+        watch.logged(t + 1e-6, events, len(events) - 1, 1e-4)
+
+
+def test_a_converging_accumulation_is_not_chatter():
+    """Strikes falling by 0.5 a cycle (issue 23's three stops in flight): 30 instants in 60 µs, no error.
+
+    Before: "the contacts chatter: 20 event instants within 3.8e-05 s" (the campaign's #53, #209, #345).
+    """
+    watch = progress.ChatterWatch(1e-3)
+    _cascade(watch, 0.5, 15)
+    assert watch.converging == 30 - progress.CHATTER_SWITCHES + 1
+
+
+@pytest.mark.parametrize("ratio", [1.0, 0.99])
+def test_a_repeating_cycle_is_chatter_at_its_first_full_window(ratio):
+    """The same speeds each cycle (or 0.99 a cycle: 0.95 > CHATTER_FALL a half window): the error at 20."""
+    watch = progress.ChatterWatch(1e-3)
+    with pytest.raises(SimulationError, match=r"20 event instants within .*joint_stop hip upper ×10") as info:
+        _cascade(watch, ratio, 15)
+    assert info.value.time == pytest.approx(2e-6 * 9 + 1e-6)  # the 20th instant
+
+
+def test_an_accumulation_that_goes_on_converging_is_capped(monkeypatch):
+    """Windows that converge in a row stop the run all the same after CHATTER_CONVERGING instants."""
+    monkeypatch.setattr(progress, "CHATTER_CONVERGING", 40)
+    watch = progress.ChatterWatch(1e-3)
+    with pytest.raises(SimulationError, match="40 event instants in converging windows in a row"):
+        _cascade(watch, 0.7, 100)
+    assert watch.converging == 40
+
+
+#: the campaign's start #53 (seed 23): a drop, constant torques pressing the knee, ankle and hip into stops
+CONVERGING_START = {
+    "q0": [
+        0.0,
+        0.2928196964630913,
+        -0.2536746903830376,
+        -1.3448182358868437,
+        1.3393725216701535,
+        -0.4986745347055477,
+    ],
+    "tau": [15.718857902711605, -14.021168441726557, 15.89877227808006],
+}
+
+
+def test_three_stops_struck_in_turn_in_flight_converge_and_the_run_goes_on():
+    """Before: "the contacts chatter" at 0.2269 s; now the accumulation converges to its cut-off and lands.
+
+    The leg in flight strikes its hip, knee and ankle stops in turn, each plastic impact over the three
+    throwing the other two off; the hip's strike speeds fall by about 0.5 a cycle down to ZENO_VELOCITY.
+    """
+    robot = load(actuators="re40")
+    tau = np.array(CONVERGING_START["tau"])
+    result = simulate(
+        robot, lambda *a: tau, CONVERGING_START["q0"], np.zeros(6), 0.2285, "air", control_rate=None
+    )
+    assert result.end_reason == "t_final"
+    burst = [e for e in result.events if 0.2266 <= e.time <= 0.22689 and e.kind == "joint_stop"]
+    hip = [abs(e.details["velocity"]) for e in burst if e.details["joint"] == "hip"]
+    assert len(hip) >= 6 and all(0.3 < b / a < 0.7 for a, b in zip(hip, hip[1:], strict=False)), hip
+    instants = sorted({e.time for e in result.events if 0.2268 <= e.time <= 0.22689})
+    assert len(instants) > progress.CHATTER_SWITCHES  # (what the old window stopped)
+    assert result.first_event("touchdown") is not None and result.first_event("touchdown").time > 0.2275
+
+
+def test_the_repeating_cycle_without_the_zeno_cut_off_is_stopped_at_once(monkeypatch):
+    """The two pressed stops with the cut-off taken away: the ε cycle (the same strike speeds microseconds
+    apart, issue 30) comes back, and the chatter window stops it at its first 20 instants."""
+    from jumpbot_pin.dynamics.foot_contact import FloorContacts
+
+    monkeypatch.setattr(FloorContacts, "persist", lambda self, q, v: v.copy())
+    robot = load(actuators="ideal")
+    q0 = [0, 0.3, 0.2, -0.5, 0.9, -0.4]
+    with pytest.raises(SimulationError, match=r"the contacts chatter: 20 event instants within") as info:
+        simulate(robot, lambda *a: np.full(3, 20.0), q0, np.zeros(6), 2.0, "air")
+    assert "joint_stop hip upper ×10" in str(info.value) and 0.045 < info.value.time < 0.0453
 
 
 @pytest.mark.parametrize("engine", ENGINES)

@@ -12,6 +12,17 @@ on. Two windows over the recent work, independent of t_final, say so:
   other) repeats its events microseconds apart without end; the legitimate runs of the test campaigns
   (drops, jumps, landings) have at most 7 event instants within 0.1 ms and 13 within 1 ms. Event
   location and a switch cost milliseconds of Python each, so 20 instants are a fraction of a second.
+  A *converging* accumulation is not chatter: a leg in flight pressed into three stops, each plastic impact
+  throwing the other two off, strikes them in turn with speeds falling by about 0.5 per cycle, ~3 instants
+  a cycle, microseconds apart (issue 23: 20 instants within 0.1 ms at strike speeds 0.03 → 2e-4 rad/s);
+  with the Zeno cut-off (``ZENO_VELOCITY`` in :mod:`~jumpbot_pin.dynamics.contact_mode`) it ends in
+  finitely many impacts, log(v0 / V_ZENO) / log(1 / r). A full window is therefore let through when it
+  converges: every constraint struck in its later half (:data:`CHATTER_SWITCHES` / 2 instants) was struck
+  in its earlier half too, at a speed at least 1 / :data:`CHATTER_FALL` higher. A repeating cycle (the
+  same speeds again, or no strike at all: releases and engagements only) is stopped at its first full
+  window, as before. Windows let through in a row (each instant within the span of its window's first)
+  are capped at :data:`CHATTER_CONVERGING` instants: the speeds then fell by at least
+  CHATTER_FALL^(CHATTER_CONVERGING / (CHATTER_SWITCHES / 2)), more than from 10 m/s to round-off.
   (Events in a row at one instant have their own, older cap, ``MAX_SAME_TIME_EVENTS`` in the simulator;
   a guard that fires with no event — the mode chosen again is the one it was in — is not counted here:
   near Painlevé's paradox hundreds such come within a microsecond, and the run then goes on.)
@@ -32,12 +43,25 @@ from collections import Counter, deque
 from ..errors import SimulationError
 from .location import SAME_TIME
 
-__all__ = ["CHATTER_SPAN", "CHATTER_SWITCHES", "STALL_SPAN", "STALL_STEPS", "ChatterWatch", "StallWatch"]
+__all__ = [
+    "CHATTER_CONVERGING",
+    "CHATTER_FALL",
+    "CHATTER_SPAN",
+    "CHATTER_SWITCHES",
+    "STALL_SPAN",
+    "STALL_STEPS",
+    "ChatterWatch",
+    "StallWatch",
+]
 
 #: event instants within CHATTER_SPAN (or one sample period, if shorter) that stop the run
 CHATTER_SWITCHES = 20
 #: s of simulated time
 CHATTER_SPAN = 1e-4
+#: a window converges when each constraint's strikes in its later half are below this × those of its earlier
+CHATTER_FALL = 0.9
+#: event instants of converging windows in a row that stop the run all the same (a speed fall of 0.9^50)
+CHATTER_CONVERGING = 500
 #: accepted steps of the stall window
 STALL_STEPS = 1000
 #: s of simulated time: the least that STALL_STEPS steps must advance
@@ -56,6 +80,25 @@ def _label(event) -> str:
     return " ".join(parts)
 
 
+def _strike(event) -> float | None:
+    """The speed into its constraint of an impact event (m/s, rad/s; 0 if not recorded); None for others."""
+    details = event.details
+    if details is None:
+        return None
+    kind = str(event.kind)
+    if kind == "joint_stop":
+        velocity = details.get("velocity")
+    elif kind == "touchdown":
+        velocity = details.get("tip_velocity")
+    elif kind == "heel_strike":
+        velocity = details.get("velocity")
+    else:
+        return None
+    if velocity is None:
+        return 0.0
+    return abs(float(velocity if kind == "joint_stop" else velocity[1]))
+
+
 class ChatterWatch:
     """The chatter window (see the module): the times and events of the last event instants.
 
@@ -67,6 +110,23 @@ class ChatterWatch:
         self.span = min(CHATTER_SPAN, sample_period)
         self.times: deque[float] = deque(maxlen=CHATTER_SWITCHES)
         self.labels: deque[list[str]] = deque(maxlen=CHATTER_SWITCHES)
+        #: per instant, the strike speed of each constraint struck at it (label → m/s or rad/s)
+        self.strikes: deque[dict[str, float]] = deque(maxlen=CHATTER_SWITCHES)
+        #: instants of converging windows in a row (see the module)
+        self.converging = 0
+
+    def _converges(self) -> bool:
+        """The full window converges: each constraint struck later struck earlier, CHATTER_FALL × faster."""
+        half = CHATTER_SWITCHES // 2
+        earlier: dict[str, float] = {}
+        later: dict[str, float] = {}
+        for k, strikes in enumerate(self.strikes):
+            into = earlier if k < half else later
+            for label, speed in strikes.items():
+                into[label] = max(into.get(label, 0.0), speed)
+        return bool(later) and all(
+            label in earlier and speed < CHATTER_FALL * earlier[label] for label, speed in later.items()
+        )
 
     def logged(self, t: float, events: list, start: int, step: float) -> None:
         """After an event instant at t: ``events[start:]`` were logged by it (hs = ``step``, s).
@@ -77,18 +137,38 @@ class ChatterWatch:
         new = [_label(e) for e in events[start:]]
         if not new:
             return
+        strikes = {}
+        for event, label in zip(events[start:], new, strict=True):
+            speed = _strike(event)
+            if speed is not None:
+                strikes[label] = max(strikes.get(label, 0.0), speed)
         if self.times and t - self.times[-1] <= SAME_TIME:  # the same instant (a switch and its entry)
             self.labels[-1].extend(new)
+            for label, speed in strikes.items():
+                self.strikes[-1][label] = max(self.strikes[-1].get(label, 0.0), speed)
             return
         self.times.append(t)
         self.labels.append(new)
+        self.strikes.append(strikes)
         if len(self.times) < CHATTER_SWITCHES:
             return
         span = self.times[-1] - self.times[0]
         if span >= self.span:
+            self.converging = 0
             return
+        if self._converges():
+            self.converging += 1
+            if self.converging < CHATTER_CONVERGING:
+                return
         counts = Counter(label for labels in self.labels for label in labels)
         repeated = ", ".join(f"{label} ×{n}" for label, n in counts.most_common(4))
+        if self.converging >= CHATTER_CONVERGING:
+            raise SimulationError(
+                f"the contacts chatter: {self.converging} event instants in converging windows in a row "
+                f"({repeated} in the last {CHATTER_SWITCHES}), the last step {step:.3g} s; the run cannot "
+                f"progress (the cap: {CHATTER_CONVERGING} instants of an accumulation)",
+                t,
+            )
         raise SimulationError(
             f"the contacts chatter: {CHATTER_SWITCHES} event instants within {span:.3g} s of simulated time "
             f"({repeated}), one every {span / (CHATTER_SWITCHES - 1):.3g} s, the last step {step:.3g} s; "
