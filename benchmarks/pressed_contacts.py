@@ -14,7 +14,8 @@ another module's (the robot's other points made contacts) and are not in this ca
 Checked for each run: it reaches t_final or its fall with no ``SimulationError``; the tip and the heel never
 below −1e-9 m; the floor's normal forces ≥ −1e-9 N; with zero torque, the energy of a row never above the
 row before it at the same instant (an event's left and right limits) by more than 1e-12 relative; a lift-off
-under a normal force > 1e-3 N only where an impact threw the foot off (flagged ``impact``) or at a sample.
+under a normal force > 1e-3 N only where an impact threw the foot off (flagged ``impact``), at a sample, or
+where a stick at its cone's edge has no consistent slide, the slide being Painlevé's (flagged ``painleve``).
 Printed: the distribution of contact events per run (every kind but ``torque_limit`` and ``end``), the
 failures, the wall time.
 
@@ -128,7 +129,7 @@ def check(result, robot, zero_torque: bool) -> list[str]:
             out.append(f"the energy rises by {rise.max():.3g} (relative) at an event")
     for _, kind, details in result.events:
         if kind == "liftoff" and details["Fz"] > LOADED:
-            if not (details.get("impact") or details.get("at_sample")):
+            if not (details.get("impact") or details.get("at_sample") or details.get("painleve")):
                 out.append(f"a lift-off under Fz = {details['Fz']:.3g} N")
     return out
 

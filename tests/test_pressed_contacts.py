@@ -23,7 +23,7 @@ import jumpbot_pin
 from jumpbot_pin import compiled
 from jumpbot_pin.dynamics.contact import metric_projection
 from jumpbot_pin.dynamics.contact_mode import GAP_TOLERANCE, ZENO_VELOCITY
-from jumpbot_pin.dynamics.foot_contact import FloorContacts
+from jumpbot_pin.dynamics.foot_contact import ContactMode, FloorContacts, PointContact
 
 ENGINES = [
     "python",
@@ -62,7 +62,7 @@ def check_physics(robot, result):
     assert min((result.grf[:, 1] - heel_force[:, 1]).min(), heel_force[:, 1].min()) >= -1e-9
     for t, kind, details in result.events:
         if kind == "liftoff" and details["Fz"] > 1e-3:
-            assert details.get("impact") or details.get("at_sample"), (t, details)
+            assert details.get("impact") or details.get("at_sample") or details.get("painleve"), (t, details)
 
 
 def test_the_zeno_cut_off_is_the_gap_tolerance_under_gravity():
@@ -183,3 +183,68 @@ def test_a_small_seeded_campaign_has_no_failure():
     outcomes = pressed_contacts.run(6, seed=23)
     assert len(outcomes) == 6
     assert not [(o.index, o.kind, o.engine, o.failures) for o in outcomes if o.failures]
+
+
+#: the campaign's (seed 23) #87: from the ground, the sticking tip reaches its cone's edge at 3.6 ms (185 N)
+STICK_AT_PAINLEVE = (
+    [0.0, 0.0, -0.35792436324629007, -0.49963981974194405, 0.36976653771312545, -2.2885228558471744],
+    [9.342328961845766, -15.27059013226934, 4.8568415134965015],
+)
+#: the campaign's #143: a drop; a hip strike leaves the tip slipping at 1.3e-4 m/s into Painlevé's region
+SLIP_AT_PAINLEVE = (
+    [
+        0.0,
+        0.12666468480070395,
+        -0.08589253227325466,
+        -0.4420767100777663,
+        1.8019550637317192,
+        -0.402837079610745,
+    ],
+    [17.43453584684707, -4.440008764308034, 6.058932533681876],
+)
+
+
+def test_a_stick_at_its_cone_whose_slide_is_painleves_lifts_off_flagged(re40_robot):
+    """#87: stick at |Fx|/Fz = μ under 185 N; the slide friction calls for has a normal compliance < 0.
+
+    No slide is consistent there (the slide back accelerates forward, by an amount growing with the cone's
+    breach) and the free tip accelerates up: the lift-off is the one consistent mode, its Fz dropping from
+    185 N to 0. Before, it was logged with neither flag (a lift-off under load unexplained); now painleve.
+    """
+    q0, tau = (np.array(x) for x in STICK_AT_PAINLEVE)
+    result = jumpbot_pin.simulate(
+        re40_robot, lambda *a: tau, q0, np.zeros(6), 0.004, "ground", control_rate=None
+    )
+    liftoff = result.first_event("liftoff")
+    assert liftoff is not None and 0.0036 < liftoff.time < 0.0037, result.events
+    details = liftoff.details
+    assert details["Fz"] == pytest.approx(185.04, abs=0.01) and abs(details["Fx"]) == pytest.approx(
+        0.8 * details["Fz"], rel=1e-9
+    )
+    assert details.get("painleve") and not details.get("impact") and not details.get("at_sample")
+    # the flag's premise: the slide back from the tip's stick is Painlevé's (and the slide forward is not)
+    floor = FloorContacts(re40_robot.air.model, 0.8)
+    i = int(np.flatnonzero(result.t == liftoff.time)[0])
+    q, v = result.q[i], result.v[i]
+    stick = ContactMode(PointContact.STICK)
+    assert floor.slide_is_painleve(stick, q, v, details["Fx"])
+    assert not floor.slide_is_painleve(stick, q, v, -details["Fx"])
+
+
+def test_a_slip_left_by_an_impact_in_painleves_region_is_not_kept_under_kilonewtons(re40_robot):
+    """#143: a hip strike at 0.1304 s leaves the tip slipping at 1.3e-4 m/s; the slide (normal compliance
+    −0.022) and the lift-off were both solutions. Before: the slide, under Fz = 7.9 kN, reversed 1.3 ns later
+    and the tip lifted off under 7.9 kN with neither flag; now the lift-off, at the strike (flagged impact).
+    """
+    q0, tau = (np.array(x) for x in SLIP_AT_PAINLEVE)
+    result = jumpbot_pin.simulate(
+        re40_robot, lambda *a: tau, q0, np.zeros(6), 0.131, "air", control_rate=None
+    )
+    events = [e for e in contact_events(result) if 0.13035 < e.time < 0.13036]
+    kinds = [e.kind for e in events]
+    assert "liftoff" in kinds and "slip" not in kinds, events
+    liftoff = next(e for e in events if e.kind == "liftoff")
+    assert liftoff.details.get("impact") and liftoff.details["Fz"] < 100.0, liftoff
+    assert any(e.kind == "joint_stop" and e.time == liftoff.time for e in events)
+    assert max(result.grf[:, 1]) < 1000.0  # (old: 7909 N)
+    check_physics(re40_robot, result)

@@ -233,7 +233,63 @@ class FloorContacts:
             zero = np.zeros(2)
             return ContactSolution(mode, base.copy(), zero, zero.copy(), np.zeros(len(mode.stops)), math.inf)
         solution = ContactSolution(mode, result, tip, heel, stops)
-        return ContactSolution(mode, result, tip, heel, stops, self._violation(solution, q, v, impact))
+        violation = self._violation(solution, q, v, impact)
+        if not impact:
+            violation = max(violation, self.painleve(mode, q, v, minv))
+        return ContactSolution(mode, result, tip, heel, stops, violation)
+
+    def slide_is_painleve(self, mode: ContactMode, q: np.ndarray, v: np.ndarray, fx: float) -> bool:
+        """Whether the slide that a friction F_x = ``fx`` (N, on the foot) calls for is Painlevé's.
+
+        That slide: ``mode``'s points that are down sliding the way F_x opposes (see :meth:`painleve`).
+        """
+        slide = PointContact.SLIDE_BACK if fx > 0.0 else PointContact.SLIDE_FORWARD
+        states = {name: slide if mode.point(name).down else PointContact.OFF for name in POINTS}
+        if not any(state.down for state in states.values()):
+            return False
+        sliding = ContactMode(states["tip"], states["heel"], mode.stops)
+        minv = pin.computeMinverse(self.model, self.data, q)
+        return self.painleve(sliding, q, v, minv, from_rest=True) > 0.0
+
+    def painleve(self, mode: ContactMode, q, v, minv, *, from_rest: bool = False) -> float:
+        """How far ``mode``'s slide is inside Painlevé's region (0: it is not, or nothing slides; > 0: it is).
+
+        For the normal rows of its sliding points, the Schur complement S of their block in J M⁻¹ Wᵀ (the
+        mode's other held rows eliminated): the slide's normal compliance, friction included
+        (m kg⁻¹ or 1/(kg m²)). When S is not a P-matrix (one row: S ≤ 0) the slide's normal force,
+        λ = −S⁻¹ b, is positive only when the point's free acceleration b leaves the floor: the slide and
+        the lift-off are then both solutions (else neither is, and the slip must be stopped by an impulse).
+        The slide's solution is the unstable one — a force ~ 1/|S| (7.9 kN in issue 23's campaign) that
+        stops the slip within nanoseconds and then reverses it, or a slide from rest accelerating against
+        the friction that drives it — and the run lifted off from it a moment later, under its kilonewtons.
+        Returned: −min(S's leading principal minors), which the mode's violation includes, so the lift-off
+        (or, when there is none, the impact without collision) is taken instead.
+
+        Only points already slipping (faster than ``VELOCITY_TOLERANCE``, the slip an impact left) count:
+        a slide from rest has its own check (its tangential acceleration's sign), under which the slides
+        of the contact tests (ideal seed 104: a slide that reverses at once and then sticks) are kept.
+        ``from_rest``: count every sliding point (the lift-off's ``painleve`` flag).
+        """
+        sliding = [
+            name
+            for name in POINTS
+            if mode.point(name).slip_direction
+            and (from_rest or abs(self.point_state(name, q, v)[1][0]) > VELOCITY_TOLERANCE)
+        ]
+        if not sliding:
+            return 0.0
+        J, W, _, layout = self._system(mode, q, v, False)
+        rows = [k for k, (owner, what) in enumerate(layout) if owner in sliding and what == "z"]
+        rest = [k for k in range(len(layout)) if k not in rows]
+        K = J @ minv @ W.T
+        S = K[np.ix_(rows, rows)]
+        if rest:
+            try:
+                S = S - K[np.ix_(rows, rest)] @ np.linalg.solve(K[np.ix_(rest, rest)], K[np.ix_(rest, rows)])
+            except np.linalg.LinAlgError:
+                return 0.0  # (dependent rows: the solve itself reports them)
+        minors = [float(np.linalg.det(S[: k + 1, : k + 1])) for k in range(len(rows))]
+        return max(0.0, -min(minors))
 
     def _violation(self, sol: ContactSolution, q, v, impact: bool) -> float:
         """max(0, every complementarity condition's breach) for the solution of a mode."""

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..dynamics.contact_mode import GUARD_OFFSET
 from ..dynamics.foot_contact import (
     POINTS,
     VELOCITY_TOLERANCE,
@@ -368,11 +369,18 @@ class ContactSwitch:
         if lifted and phase is Phase.AIR:
             left = log.last_contact()  # the row just before the switch
             force = left[:2] + left[2:]  # the whole foot's (tip and heel)
+            loaded = not arriving and not at_sample and force[1] > GUARD_OFFSET
+            painleve = loaded and floor.slide_is_painleve(old, q, v, float(force[0]))
             log.event(
                 t,
                 EventKind.LIFTOFF,
                 LiftoffDetails(
-                    float(force[0]), float(force[1]), float(q[0]), at_sample=at_sample, impact=bool(arriving)
+                    float(force[0]),
+                    float(force[1]),
+                    float(q[0]),
+                    at_sample=at_sample,
+                    impact=bool(arriving),
+                    painleve=painleve,
                 ),
             )
         flat_foot = old.tip.down and old.heel.down and mode.tip.down and mode.heel.down

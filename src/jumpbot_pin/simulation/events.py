@@ -10,7 +10,8 @@ inverse (``SimulationResult.load`` uses it, also for files written before the de
 is the same).
 
     kind          class               JSON keys                                       units
-    liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate] [, impact] N, N, m (the tip)
+    liftoff       LiftoffDetails      Fx, Fz, x [, at_sample] [, immediate] [, impact]  N, N, m (the tip)
+                                      [, painleve]
     touchdown     TouchdownDetails    x, tip_velocity [vx, vz], impulse [Px, Pz],     m, m/s, N s, J
                                       energy_loss [, forced]
     heel_strike   ImpactDetails       point, x, velocity [vx, vz], impulse [Px, Pz],  m, m/s, N s, J
@@ -169,6 +170,10 @@ class LiftoffDetails(GuardDetails):
         impact: thrown off by an impact at that instant (a joint striking its stop, the other point
             striking the floor): the plastic impact over every touching constraint left the foot separating
             faster than ``ZENO_VELOCITY``; Fx, Fz are the force before that impulse.
+        painleve: the foot stuck at its friction cone's edge and the slide its friction calls for is in
+            Painlevé's region (:meth:`~jumpbot_pin.dynamics.foot_contact.FloorContacts.painleve`): no
+            slide is consistent, the free foot leaves the floor, and the normal force Fz > 0 drops to zero
+            without an impact (the one consistent mode of Signorini–Coulomb there).
     """
 
     Fx: float
@@ -176,6 +181,7 @@ class LiftoffDetails(GuardDetails):
     x: float
     immediate: bool = flag()
     impact: bool = flag()
+    painleve: bool = flag()
 
 
 @details
