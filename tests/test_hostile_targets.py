@@ -172,3 +172,44 @@ def test_optimize_with_a_damaged_plan_is_one_line(saved_plan, tmp_path, capsys, 
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("jumpbot: error: --plan: not a saved plan"), err
     assert not out.exists()
+
+
+# -- found by the new campaign (scripts/hostile_campaign.py) --------------------------------------------
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["jump", "--takeoff-velocity=--"],
+        ["plan", "--height=--"],
+        ["robustness", "--samples=--"],
+        ["jump", "--t-final=--"],
+    ],
+)
+def test_an_option_given_the_end_of_options_marker_is_one_line(tmp_path, capsys, argv):
+    assert main([*argv, "--out", str(tmp_path / "o")] if argv[0] != "plan" else argv) == 2  # was a TypeError
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "expected one value" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (["jump", "--friction", "1e308"], "--friction"),  # μ Fz overflowed in the contact guards
+        (["jump", "--gear-efficiency", "5e-324"], "--gear-efficiency"),  # the envelope divided by zero
+        (["plan", "--gear-efficiency", "1e-300"], "--gear-efficiency"),
+    ],
+)
+def test_figures_that_overflow_downstream_are_refused_naming_the_option(tmp_path, capsys, argv, option):
+    extra = ["--out", str(tmp_path / "o"), "--no-plots"] if argv[0] == "jump" else []
+    assert main([*argv, *extra]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith(f"jumpbot: error: {option}:"), err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("axis", ["gear_ratio=1e308:1e309:2", "gear_ratio=1,inf", "gear_ratio=nan:1:2"])
+def test_a_sweep_axis_of_non_finite_numbers_is_refused_silently(axis, recwarn):
+    from jumpbot_pin.robustness.sweep import parse_axis
+
+    with pytest.raises(InvalidArgumentError, match="finite numbers"):
+        parse_axis(axis)
+    assert [str(w.message) for w in recwarn] == []  # numpy's linspace warned before

@@ -64,6 +64,19 @@ class _Parser(argparse.ArgumentParser):
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
+    def parse_known_args(self, args=None, namespace=None):
+        """argparse's, and a single-valued option given ``--`` (``--height=--``) refused.
+
+        argparse takes ``--`` as the end of the options and sets such an option to ``[]`` without calling its
+        type; the value would reach the command as a list.
+        """
+        namespace, rest = super().parse_known_args(args, namespace)
+        for action in self._actions:
+            if action.option_strings and action.nargs is None and action.type is not None:
+                if isinstance(getattr(namespace, action.dest, None), list):
+                    self.error(f"argument {'/'.join(action.option_strings)}: expected one value")
+        return namespace, rest
+
 
 def _add_target_arguments(parser: argparse.ArgumentParser) -> None:
     """The options that choose the jump: height or take-off velocity, push-off duration, COG rise."""
@@ -101,6 +114,9 @@ HTML_HELP = (
     "also write a recorded 3D animation (HTML); an existing file is replaced only if empty or a page "
     "jumpbot wrote"
 )
+
+#: The option of an API argument whose name differs (for the one-line error of an InvalidArgumentError).
+OPTION_OF = {"push_off_duration": "duration", "friction_coefficient": "friction"}
 
 #: The longest a simulation may run on the command line unless told otherwise, s of wall-clock time.
 DEFAULT_MAX_WALL_TIME = 600.0
@@ -327,7 +343,7 @@ def _main(argv) -> int:
         return 1
     except InvalidArgumentError as exc:
         _raise_if_interrupted()
-        option = "--" + exc.argument.replace("push_off_duration", "duration").replace("_", "-")
+        option = "--" + OPTION_OF.get(exc.argument, exc.argument).replace("_", "-")
         print(f"jumpbot: error: {option}: {exc.problem}", file=sys.stderr)
         return 2
     except JumpbotError as exc:

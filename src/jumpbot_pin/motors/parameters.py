@@ -31,6 +31,9 @@ _RPM = 2.0 * math.pi / 60.0
 #: Largest supply voltage accepted, V (a motor datasheet's range ends far below; beyond, the envelope's
 #: no-load speeds and powers leave any physical meaning).
 MAX_SUPPLY_VOLTAGE = 1e4
+#: Smallest gear efficiency η accepted: below a few per cent the motor could not move the joint at all, and
+#: the envelope's division by η overflows near 0 (5e-324 printed a divide-by-zero).
+MIN_GEAR_EFFICIENCY = 0.01
 #: Largest amplifier current limit accepted, A.
 MAX_CURRENT_LIMIT = 1e4
 
@@ -104,13 +107,13 @@ class ActuatorParameters:
     def __post_init__(self) -> None:
         """Each figure must be a real number (not a bool or a string) in its range; stored as a float."""
         ranges = {
-            "gear_ratio": (lambda x: x > 0, "a positive number"),
-            "gear_efficiency": (lambda x: 0 < x <= 1, "a number in (0, 1]"),
+            "gear_ratio": (lambda x: 1e-4 <= x <= 1e4, "a number in [1e-4, 1e4]"),
+            "gear_efficiency": (lambda x: MIN_GEAR_EFFICIENCY <= x <= 1, f"in [{MIN_GEAR_EFFICIENCY}, 1]"),
             "supply_voltage": (lambda x: 0 < x <= MAX_SUPPLY_VOLTAGE, f"in (0, {MAX_SUPPLY_VOLTAGE:g}] V"),
             "current_limit": (lambda x: 0 < x <= MAX_CURRENT_LIMIT, f"in (0, {MAX_CURRENT_LIMIT:g}] A"),
-            "viscous_friction": (lambda x: x >= 0, "a non-negative number"),
-            "coulomb_friction": (lambda x: x >= 0, "a non-negative number"),
-            "ambient_temperature": (lambda x: x > -273.15, "above -273.15 °C"),
+            "viscous_friction": (lambda x: 0 <= x <= 1e3, "a number in [0, 1e3]"),
+            "coulomb_friction": (lambda x: 0 <= x <= 1e3, "a number in [0, 1e3]"),
+            "ambient_temperature": (lambda x: -273.15 < x <= 1e3, "in (-273.15, 1000] °C"),
         }
         for name, (ok, wanted) in ranges.items():
             value = getattr(self, name)

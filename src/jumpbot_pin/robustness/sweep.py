@@ -71,16 +71,21 @@ def parse_axis(text: str) -> SweepAxis:
             count = int(n)
             if count < 1 or count > MAX_AXIS_VALUES:
                 raise ValueError
-            values = tuple(np.linspace(float(low), float(high), count)) if count > 1 else (float(low),)
+            low, high = float(low), float(high)
+            if not (math.isfinite(low) and math.isfinite(high) and math.isfinite(high - low)):
+                raise ValueError
+            values = tuple(np.linspace(low, high, count)) if count > 1 else (low,)
         else:
             if spec.count(",") >= MAX_AXIS_VALUES:  # before the list is built
                 raise ValueError
             values = tuple(float(v) for v in spec.split(","))
+        if not all(math.isfinite(v) for v in values):  # (1e309 reads as inf; linspace of it warns)
+            raise ValueError
     except ValueError:
         raise InvalidArgumentError(
             name,
             f"expected LOW:HIGH:N (N a whole number 1-{MAX_AXIS_VALUES}) or V1,V2,... "
-            f"(at most {MAX_AXIS_VALUES} values)",
+            f"(at most {MAX_AXIS_VALUES} values, finite numbers)",
             spec[:100],
         ) from None
     return SweepAxis(name.strip(), values)

@@ -49,6 +49,10 @@ MAX_LOG_ROWS = 2_000_000
 WALL_CHECK_STEPS = 8
 
 
+#: Largest Coulomb friction coefficient μ of the floor (rubber on concrete is about 1; μ = 10 is a wall).
+MAX_FRICTION_COEFFICIENT = 10.0
+
+
 def _number(value, name: str, *, allow_zero: bool = False) -> float:
     """``value`` as a finite positive float (:func:`as_positive`); a bool or a string is not a number.
 
@@ -121,10 +125,12 @@ class SimulationSettings:
         if self.control_rate is not None:
             put("control_rate", _number(self.control_rate, "control_rate"))
         put("log_rate", _number(self.log_rate, "log_rate"))
-        put(
-            "friction_coefficient",
-            _number(self.friction_coefficient, "friction_coefficient", allow_zero=True),
-        )
+        mu = _number(self.friction_coefficient, "friction_coefficient", allow_zero=True)
+        if mu > MAX_FRICTION_COEFFICIENT:  # (μ Fz would overflow before any floor is that rough)
+            raise InvalidArgumentError(
+                "friction_coefficient", f"expected at most {MAX_FRICTION_COEFFICIENT:g}, got {mu:g}", mu
+            )
+        put("friction_coefficient", mu)
         if self.slip_min_load is not None:
             put("slip_min_load", _number(self.slip_min_load, "slip_min_load", allow_zero=True))
         put("rtol", _number(self.rtol, "rtol"))
