@@ -16,8 +16,9 @@ below −1e-9 m; the floor's normal forces ≥ −1e-9 N; with zero torque, the 
 row before it at the same instant (an event's left and right limits) by more than 1e-12 relative; a lift-off
 under a normal force > 1e-3 N only where an impact threw the foot off (flagged ``impact``), at a sample, or
 where a stick at its cone's edge has no consistent slide, the slide being Painlevé's (flagged ``painleve``).
-Printed: the distribution of contact events per run (every kind but ``torque_limit`` and ``end``), the
-failures, the wall time.
+At most ``BURST_BOUND`` contact events (every kind but ``torque_limit`` and ``end``) in one accumulation
+(events within 1 ms of each other), ``EVENT_BOUND`` in a run. Printed: the distribution of contact events per
+run and of a run's largest accumulation, the failures, the wall time.
 
 Run: ``.venv/bin/python -m benchmarks.pressed_contacts`` (300 starts; ``--quick``: 24; ``--seed N``).
 """
@@ -43,11 +44,17 @@ FORCE_TOLERANCE = 1e-9
 ENERGY_TOLERANCE = 1e-12
 #: N: a lift-off under more than this is "under load"
 LOADED = 1e-3
-#: contact events a run may log. Not "a few tens": a converging Zeno sequence of three coupled constraints
-#: (the heel and two stops, each impact over all three throwing the others off by a fraction of its speed,
-#: about 0.4 per cycle) takes ~8 cycles of ~5 events from 0.15 m/s down to ZENO_VELOCITY, so a run that
-#: lands into one logs up to ~140; the old chatter logged thousands.
-EVENT_BOUND = 200
+#: contact events one accumulation may log (its events each within BURST_GAP of the one before). Not "a few
+#: tens": a converging Zeno sequence of three coupled constraints (two stops and the tip, or three stops in
+#: flight; each plastic impact over all of them throwing the others off, about 0.5 per cycle of ~10 events)
+#: takes log2(v0 / ZENO_VELOCITY) cycles from v0 down to the cut-off: ~130 events from 1 m/s (the campaign's
+#: largest: 139); the old chatter logged thousands.
+BURST_BOUND = 200
+#: s: the quiet that ends an accumulation
+BURST_GAP = 1e-3
+#: contact events a run may log: a run may land into several accumulations (seed 23's #53: a leg in flight
+#: bouncing between its knee, ankle and hip stops, bursts 12 → 1 ms apart, two of 129 and 139 events; 528)
+EVENT_BOUND = 1000
 #: s of simulated time of each run, and the wall time a run may take before it counts as a failure
 T_FINAL = 0.4
 MAX_WALL = 60.0
@@ -61,6 +68,7 @@ class Outcome:
     kind: str
     engine: str
     events: int = 0
+    burst: int = 0  # (the events of its largest accumulation)
     wall: float = 0.0
     end: str = ""
     failures: list[str] = field(default_factory=list)
@@ -159,11 +167,20 @@ def run(count: int, seed: int) -> list[Outcome]:
         outcome.wall = time.perf_counter() - begin
         contact = [e for e in result.events if e.kind not in ("torque_limit", "end")]
         outcome.events = len(contact)
+        times = np.array([e.time for e in contact])
+        if len(times):
+            outcome.burst = int(
+                np.diff(np.r_[0, np.flatnonzero(np.diff(times) > BURST_GAP) + 1, len(times)]).max()
+            )
         outcome.counts = collections.Counter(str(e.kind) for e in contact)
         outcome.end = result.end_reason
         outcome.failures = check(result, robot, kind == "drop/limp")
         if outcome.events > EVENT_BOUND:
             outcome.failures.append(f"{outcome.events} contact events (bound {EVENT_BOUND})")
+        if outcome.burst > BURST_BOUND:
+            outcome.failures.append(
+                f"{outcome.burst} contact events in one accumulation (bound {BURST_BOUND})"
+            )
         outcomes.append(outcome)
     return outcomes
 
@@ -177,7 +194,12 @@ def report(outcomes: list[Outcome], wall: float) -> None:
     )
     print(
         f"contact events per run: median {np.median(events):g}, p95 {np.percentile(events, 95):g}, "
-        f"max {events.max()}"
+        f"max {events.max()}; runs over {BURST_BOUND}: {int((events > BURST_BOUND).sum())}"
+    )
+    bursts = np.array([o.burst for o in outcomes])
+    print(
+        f"the largest accumulation of a run (events ≤ {BURST_GAP:g} s apart): median {np.median(bursts):g}, "
+        f"p95 {np.percentile(bursts, 95):g}, max {bursts.max()}"
     )
     total = sum((o.counts for o in outcomes), collections.Counter())
     print("by kind:", dict(total.most_common()))

@@ -248,3 +248,36 @@ def test_a_slip_left_by_an_impact_in_painleves_region_is_not_kept_under_kilonewt
     assert any(e.kind == "joint_stop" and e.time == liftoff.time for e in events)
     assert max(result.grf[:, 1]) < 1000.0  # (old: 7909 N)
     check_physics(re40_robot, result)
+
+
+#: the campaign's #210: constant torques from the ground; the tip hops on its ankle stop's strikes
+HOPS = (
+    [0.0, 0.0, 0.37555573497753736, 0.015395136411564314, 1.179602116414492, -2.230858150858775],
+    [12.30782320315366, -0.17737621515432522, 5.970315875565717],
+)
+
+
+def test_an_accumulation_of_hops_converges_to_the_cut_off_in_boundedly_many_events(re40_robot):
+    """#210 (283 events, over the campaign's old bound of 200 a run): genuine, not chatter.
+
+    The tip lands, its ankle's stop strikes and throws it off (the plastic impact over every touching
+    constraint), the knee and ankle strike in turn, the tip lands again: each cycle's touchdown speed ~0.65
+    of the one before, down to the cut-off; one accumulation of ~130 events that ends (the campaign's bound:
+    BURST_BOUND a burst, EVENT_BOUND a run).
+    """
+    from benchmarks.pressed_contacts import BURST_BOUND
+
+    q0, tau = (np.array(x) for x in HOPS)
+    result = jumpbot_pin.simulate(
+        re40_robot, lambda *a: tau, q0, np.zeros(6), 0.22, "ground", control_rate=None
+    )
+    burst = [e for e in contact_events(result) if 0.2145 <= e.time <= 0.2193]
+    assert 60 < len(burst) < BURST_BOUND
+    speeds = [-e.details["tip_velocity"][1] for e in burst if e.kind == "touchdown"]
+    assert speeds[-1] == 0.0  # (the last: at rest, below the cut-off, it lands without an impulse)
+    falls = [b / a for a, b in zip(speeds[:-1], speeds[1:-1], strict=False)]
+    assert len(falls) >= 8 and all(0.4 < f < 0.8 for f in falls), speeds
+    loaded = [e for e in burst if e.kind == "liftoff"]
+    assert loaded and all(e.details.get("impact") for e in loaded)  # (each thrown off by a strike)
+    assert not [e for e in contact_events(result) if 0.2193 < e.time <= 0.22], "the accumulation ended"
+    check_physics(re40_robot, result)
