@@ -194,6 +194,7 @@ def test_an_option_given_the_end_of_options_marker_is_one_line(tmp_path, capsys,
     ("argv", "option"),
     [
         (["jump", "--friction", "1e308"], "--friction"),  # μ Fz overflowed in the contact guards
+        (["jump", "--friction", "1001"], "--friction"),
         (["jump", "--gear-efficiency", "5e-324"], "--gear-efficiency"),  # the envelope divided by zero
         (["plan", "--gear-efficiency", "1e-300"], "--gear-efficiency"),
     ],

@@ -49,8 +49,9 @@ MAX_LOG_ROWS = 2_000_000
 WALL_CHECK_STEPS = 8
 
 
-#: Largest Coulomb friction coefficient μ of the floor (rubber on concrete is about 1; μ = 10 is a wall).
-MAX_FRICTION_COEFFICIENT = 10.0
+#: Largest Coulomb friction coefficient μ of the floor (rubber on concrete is about 1; tests and studies use
+#: μ up to 50 as a floor that never lets the foot slip; at 1e308 μ Fz overflowed in the contact guards).
+MAX_FRICTION_COEFFICIENT = 1000.0
 
 
 def _number(value, name: str, *, allow_zero: bool = False) -> float:
