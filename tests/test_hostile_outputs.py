@@ -267,39 +267,14 @@ def test_the_guard_is_removed_after_main(tmp_path):
     assert signal.getsignal(signal.SIGINT) is handler
 
 
-@pytest.mark.slow
-def test_ctrl_c_at_any_moment_of_a_jump_is_one_line_and_exit_130(tmp_path):
-    """SIGINT from the moment the command holds its folder (its lock file appears) to well into the run."""
+def _interrupted_runs(tmp_path, command: list[str], delays) -> None:
+    """Run ``jumpbot COMMAND --out tmp/out`` over a previous output and send SIGINT ``delay`` s after it
+    takes its folder (its lock file appears), for each delay: exit 130, one line, the folder unchanged."""
     out = tmp_path / "out"
     assert main(QUICK + ["--out", str(out)]) == 0
     before = _tree(out)
-    argv = [sys.executable, "-m", "jumpbot_pin", "jump", "--engine", "python", "--t-final", "30"]
-    argv += ["--no-plots", "--progress", "off", "--quiet", "--out", str(out)]
-    for delay in (0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.2, 2.0):
-        process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 30
-        while not (tmp_path / ".out.lock").exists() and process.poll() is None:
-            assert time.monotonic() < deadline, "the command never took its folder"
-            time.sleep(0.005)
-        time.sleep(delay)
-        process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=60)
-        assert process.returncode == 130, (delay, err)
-        assert len(err.strip().splitlines()) == 1 and "interrupted" in err, (delay, err)
-        assert _tree(out) == before, delay
-    assert _hidden(tmp_path) == []
-
-
-@pytest.mark.slow
-def test_ctrl_c_during_a_real_solve_is_one_line_exit_130_and_the_folder_kept(tmp_path):
-    """SIGINT 1 s and 3 s into ``jumpbot optimize`` (IPOPT catches it): 130, one line, nothing changed."""
-    pytest.importorskip("casadi")
-    out = tmp_path / "out"
-    assert main(QUICK + ["--out", str(out)]) == 0
-    before = _tree(out)
-    argv = [sys.executable, "-m", "jumpbot_pin", "optimize", "--actuator", "ideal", "--nodes", "8", "6", "6"]
-    argv += ["--no-plots", "--no-compare", "--quiet", "--out", str(out)]
-    for delay in (1.0, 3.0):
+    argv = [sys.executable, "-m", "jumpbot_pin", *command, "--out", str(out)]
+    for delay in delays:
         process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         deadline = time.monotonic() + 60
         while not (tmp_path / ".out.lock").exists() and process.poll() is None:
@@ -312,3 +287,18 @@ def test_ctrl_c_during_a_real_solve_is_one_line_exit_130_and_the_folder_kept(tmp
         assert err.strip().splitlines() == ["jumpbot: interrupted; the output folder is as it was"], err
         assert _tree(out) == before, delay
     assert _hidden(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_ctrl_c_at_any_moment_of_a_jump_is_one_line_and_exit_130(tmp_path):
+    """SIGINT from the moment the command holds its folder to well into the run (Pinocchio's import)."""
+    command = ["jump", "--engine", "python", "--t-final", "30", "--no-plots", "--progress", "off", "--quiet"]
+    _interrupted_runs(tmp_path, command, (0.0, 0.1, 0.3, 0.5, 0.7, 0.9, 1.2, 2.0))
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_real_solve_is_one_line_exit_130_and_the_folder_kept(tmp_path):
+    """SIGINT 1 s and 3 s into ``jumpbot optimize`` (IPOPT catches it): 130, one line, nothing changed."""
+    pytest.importorskip("casadi")
+    command = ["optimize", "--actuator", "ideal", "--nodes", "8", "6", "6", "--no-plots", "--no-compare"]
+    _interrupted_runs(tmp_path, command + ["--quiet"], (1.0, 3.0))
