@@ -281,3 +281,59 @@ def test_an_accumulation_of_hops_converges_to_the_cut_off_in_boundedly_many_even
     assert loaded and all(e.details.get("impact") for e in loaded)  # (each thrown off by a strike)
     assert not [e for e in contact_events(result) if 0.2193 < e.time <= 0.22], "the accumulation ended"
     check_physics(re40_robot, result)
+
+
+# -- review of issue 23, item 11: Painlevé's test is a P-matrix test of every principal minor ----------------
+def _painleve_of(robot, monkeypatch, mode, layout, K):
+    """FloorContacts.painleve with J M⁻¹ Wᵀ = K (M⁻¹ = W = I) and the rows ``layout``, every slide counted."""
+    floor = FloorContacts(robot.air.model, 0.8)
+    K = np.asarray(K, dtype=float)
+    monkeypatch.setattr(floor, "_system", lambda *a: (K, np.eye(len(K)), None, layout))
+    return floor.painleve(mode, np.zeros(6), np.zeros(6), np.eye(len(K)), from_rest=True)
+
+
+def test_painleve_tests_every_principal_minor_of_two_sliding_points(robot, monkeypatch):
+    """Tip and heel slide: S = [[1, 2], [−2, −1]] has leading minors 1 and 3 > 0, yet S[1, 1] = −1 < 0.
+
+    Before: only the leading minors were tested, and this S passed as "not Painlevé" (0). Now the heel's
+    1 × 1 minor counts: −1 ⇒ 1.
+    """
+    from jumpbot_pin.dynamics.foot_contact import FORCE_TOLERANCE
+
+    both = ContactMode(PointContact.SLIDE_FORWARD, PointContact.SLIDE_BACK)
+    layout = [("tip", "z"), ("heel", "z")]
+    assert _painleve_of(robot, monkeypatch, both, layout, [[1.0, 2.0], [-2.0, -1.0]]) == pytest.approx(1.0)
+    assert _painleve_of(robot, monkeypatch, both, layout, [[-1.0, 2.0], [-2.0, 1.0]]) == pytest.approx(1.0)
+    assert _painleve_of(robot, monkeypatch, both, layout, [[1.0, 0.5], [-0.5, 2.0]]) == 0.0  # a P-matrix
+    # a zero minor counts (a singular S: the slide's normal force is undetermined)
+    singular = _painleve_of(robot, monkeypatch, both, layout, [[1.0, 1.0], [1.0, 1.0]])
+    assert singular > FORCE_TOLERANCE
+
+
+def test_painleve_counts_a_minor_at_zero_to_the_matrix_scale(robot, monkeypatch):
+    """One sliding row: S = 0 exactly, or 1e-13 left by the Schur complement of K's other row (scale 1).
+
+    Before: −min(minors) = 0 and −1e-13, both "not Painlevé"; now both are, above the consistency tolerance.
+    A compliance well above the tolerance (1e-6 of the scale) is not.
+    """
+    from jumpbot_pin.dynamics.foot_contact import FORCE_TOLERANCE
+
+    tip = ContactMode(PointContact.SLIDE_FORWARD)
+    assert _painleve_of(robot, monkeypatch, tip, [("tip", "z")], [[0.0]]) > FORCE_TOLERANCE
+    with_heel = ContactMode(PointContact.SLIDE_FORWARD, PointContact.STICK)
+    layout = [("tip", "z"), ("heel", "x")]
+    for s, painleve in ((1e-13, True), (1e-6, False)):
+        measure = _painleve_of(robot, monkeypatch, with_heel, layout, [[1.0 + s, 1.0], [1.0, 1.0]])
+        assert (measure > FORCE_TOLERANCE) is painleve and (measure == 0.0) is not painleve, (s, measure)
+
+
+def test_painleve_measure_of_three_rows_finds_a_non_leading_minor():
+    """The rows {0, 2} of a 3 × 3 S have a negative minor while every leading minor is positive."""
+    from jumpbot_pin.dynamics.foot_contact import painleve_measure
+
+    S = np.array([[1.0, 0.0, 2.0], [0.0, 1.0, 0.0], [-2.5, 0.0, -1.0]])
+    assert min(np.linalg.det(S[:k, :k]) for k in (1, 2, 3)) > 0.0
+    assert painleve_measure(S, 1.0) == pytest.approx(1.0)  # (the least minor: S[2, 2] = −1)
+    assert painleve_measure(np.eye(3), 1.0) == 0.0
+    assert painleve_measure(np.zeros((0, 0)), 1.0) == 0.0
+

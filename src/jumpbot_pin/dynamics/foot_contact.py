@@ -76,10 +76,51 @@ __all__ = [
     "ZENO_VELOCITY",
     "ContactMode",
     "ContactSolution",
+    "PAINLEVE_TOLERANCE",
     "FloorContacts",
     "PointContact",
     "Stop",
+    "painleve_measure",
 ]
+
+#: relative: a principal minor of the sliding rows' Schur complement S of size k at or below
+#: PAINLEVE_TOLERANCE × scale^k (scale: the rows' largest normal compliance, 1/kg) counts as ≤ 0. S comes
+#: from a Schur complement, whose cancellation leaves round-off ~1e-15 × scale; a compliance under 1e-9 of
+#: the rows' own is a normal force of > 1e9 N per m/s² of free acceleration, Painlevé's in all but name.
+PAINLEVE_TOLERANCE = 1e-9
+
+
+def painleve_measure(S: np.ndarray, scale: float) -> float:
+    """How far the sliding rows' normal compliance S (k × k, k ≤ 3) is from a P-matrix (0: it is one).
+
+    A P-matrix has every principal minor > 0 (not only the leading ones: with two points sliding,
+    S = [[1, 2], [−2, −1]] has leading minors 1 and 3 yet S[1, 1] = −1, and the heel's slide alone is then
+    Painlevé's). Every subset of the rows is tested (at most 7 here); a minor of size k at or below
+    PAINLEVE_TOLERANCE × scale^k counts as ≤ 0, so an exactly singular S is Painlevé's too.
+
+    Returned: 0 for a P-matrix; else −(the least principal minor), in S's units to the minor's size as
+    before, but at least 2 × FORCE_TOLERANCE, so that the mode's violation breaks the consistency tolerance.
+    ``scale``: S's scale (the largest |entry| of the rows' block before the other rows are eliminated);
+    ≤ 0 or not finite: the largest |entry| of S, or 1.
+    """
+    S = np.asarray(S, dtype=float)
+    n = S.shape[0]
+    if n == 0:
+        return 0.0
+    if not (math.isfinite(scale) and scale > 0.0):
+        scale = float(np.max(np.abs(S))) if np.all(np.isfinite(S)) else 0.0
+        scale = scale if scale > 0.0 else 1.0
+    least, breached = math.inf, False
+    for size in range(1, n + 1):
+        for subset in itertools.combinations(range(n), size):
+            minor = float(np.linalg.det(S[np.ix_(subset, subset)]))
+            if not math.isfinite(minor):
+                minor = -math.inf  # (a compliance that overflows or is NaN is not trusted to hold)
+            least = min(least, minor)
+            breached = breached or minor <= PAINLEVE_TOLERANCE * scale**size
+    if not breached:
+        return 0.0
+    return max(-least, 2.0 * FORCE_TOLERANCE)
 
 
 class FloorContacts:
@@ -262,8 +303,9 @@ class FloorContacts:
         The slide's solution is the unstable one — a force ~ 1/|S| (7.9 kN in issue 23's campaign) that
         stops the slip within nanoseconds and then reverses it, or a slide from rest accelerating against
         the friction that drives it — and the run lifted off from it a moment later, under its kilonewtons.
-        Returned: −min(S's leading principal minors), which the mode's violation includes, so the lift-off
-        (or, when there is none, the impact without collision) is taken instead.
+        Returned: :func:`painleve_measure` of S (every principal minor tested, relative to the scale of the
+        rows' block before the elimination), which the mode's violation includes, so the lift-off (or,
+        when there is none, the impact without collision) is taken instead.
 
         Only points already slipping (faster than ``VELOCITY_TOLERANCE``, the slip an impact left) count:
         a slide from rest has its own check (its tangential acceleration's sign), under which the slides
@@ -288,8 +330,8 @@ class FloorContacts:
                 S = S - K[np.ix_(rows, rest)] @ np.linalg.solve(K[np.ix_(rest, rest)], K[np.ix_(rest, rows)])
             except np.linalg.LinAlgError:
                 return 0.0  # (dependent rows: the solve itself reports them)
-        minors = [float(np.linalg.det(S[: k + 1, : k + 1])) for k in range(len(rows))]
-        return max(0.0, -min(minors))
+        scale = float(np.max(np.abs(K[np.ix_(rows, rows)])))
+        return painleve_measure(S, scale)
 
     def _violation(self, sol: ContactSolution, q, v, impact: bool) -> float:
         """max(0, every complementarity condition's breach) for the solution of a mode."""
