@@ -302,3 +302,123 @@ def test_ctrl_c_during_a_real_solve_is_one_line_exit_130_and_the_folder_kept(tmp
     pytest.importorskip("casadi")
     command = ["optimize", "--actuator", "ideal", "--nodes", "8", "6", "6", "--no-plots", "--no-compare"]
     _interrupted_runs(tmp_path, command + ["--quiet"], (1.0, 3.0))
+
+
+# -- found by review: a marked folder the user added to, the lock path, subfolders, damaged swaps --------
+def test_a_marked_folder_the_user_added_files_to_is_theirs(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    (out / "thesis_notes.txt").write_text("mine")
+    (out / "mydata").mkdir()
+    (out / "mydata" / "x.csv").write_text("1,2\n")
+    before = _tree(out)
+    assert main(QUICK + ["--out", str(out)]) == 1  # was: replaced whole, the notes and data gone
+    assert "not a jumpbot output" in capsys.readouterr().err
+    assert _tree(out) == before
+
+
+def test_the_marker_lists_the_files_of_its_run(tmp_path):
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    marker = json.loads((out / MARKER).read_text())
+    assert sorted(marker["files"]) == sorted(p.name for p in out.iterdir() if p.name != MARKER)
+
+
+@pytest.mark.parametrize("what", ["link", "user file"])
+def test_a_lock_path_that_is_not_ours_is_never_written(tmp_path, capsys, what):
+    precious = tmp_path / "precious.txt"
+    precious.write_text("my words\n")
+    lock = tmp_path / ".out.lock"
+    if what == "link":
+        lock.symlink_to(precious)
+    else:
+        lock.write_text("my own notes, not a lock\n")
+    assert main(QUICK + ["--out", str(tmp_path / "out")]) == 1  # was: the pid written into precious.txt
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+    assert precious.read_text() == "my words\n"
+    assert lock.is_symlink() if what == "link" else lock.read_text() == "my own notes, not a lock\n"
+    assert not (tmp_path / "out").exists()
+
+
+def test_html_in_a_subfolder_of_the_output_is_refused_before_anything_is_made(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out), "--html", str(out / "sub" / "a.html")]) == 1
+    assert "right in it" in capsys.readouterr().err
+    assert not out.exists() and _hidden(tmp_path) == []  # was: out/sub made, the run failing after it
+
+
+def test_a_failed_swap_back_never_removes_the_users_folder(tmp_path, monkeypatch):
+    from jumpbot_pin.output import run_folder
+
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    calls = []
+    real = run_folder._exchange
+
+    def exchange(a, b):
+        calls.append((a, b))
+        if len(calls) == 1:
+            real(a, b)
+            (a / "added-by-user").write_text("mine")  # the folder we swapped out changes right then
+            return True
+        raise OSError(2, "No such file or directory", str(b))  # and the swap back fails
+
+    monkeypatch.setattr(run_folder, "_exchange", exchange)
+    with OutputFolder(out) as folder:
+        (folder.path / "summary.json").write_text("{}")
+        with pytest.raises(OutputFolderError, match="it is now at"):
+            folder.commit()
+        moved = calls[0][0]
+    assert (moved / "added-by-user").read_text() == "mine"  # kept where it is, named in the message
+
+
+def test_the_two_rename_fallback_checks_the_folder_again(tmp_path, monkeypatch):
+    from jumpbot_pin.output import run_folder
+
+    out = tmp_path / "out"
+    assert main(QUICK + ["--out", str(out)]) == 0
+    monkeypatch.setattr(run_folder, "_exchange", lambda a, b: False)
+    real_rename = os.rename
+
+    def rename(src, dst):
+        real_rename(src, dst)
+        if str(dst).endswith("/set"):
+            (dst / "added-by-user").write_text("mine")  # it changes between the check and the move
+
+    monkeypatch.setattr(run_folder.os, "rename", rename)
+    with OutputFolder(out) as folder:
+        (folder.path / "summary.json").write_text("{}")
+        with pytest.raises(OutputFolderError, match="changed during the run"):
+            folder.commit()
+    monkeypatch.setattr(run_folder.os, "rename", real_rename)
+    assert (out / "added-by-user").read_text() == "mine" and (out / "summary.json").exists()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".out.old")] == []
+
+
+def test_a_swallowed_ctrl_c_in_a_command_without_a_folder_is_exit_130(monkeypatch, capsys):
+    from jumpbot_pin.output import model_summary
+
+    real = model_summary.model_summary
+
+    def swallow_then_answer(robot):
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            pass
+        return real(robot)
+
+    monkeypatch.setattr(model_summary, "model_summary", swallow_then_answer)
+    assert main(["model"]) == 130  # was 0
+    assert "interrupted" in capsys.readouterr().err
+
+
+def test_a_process_started_with_ctrl_c_ignored_keeps_ignoring_it():
+    from jumpbot_pin.interrupt import InterruptGuard
+
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with InterruptGuard() as guard:
+            assert not guard.installed and signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+        assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGINT, previous)

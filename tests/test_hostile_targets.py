@@ -214,3 +214,40 @@ def test_a_sweep_axis_of_non_finite_numbers_is_refused_silently(axis, recwarn):
     with pytest.raises(InvalidArgumentError, match="finite numbers"):
         parse_axis(axis)
     assert [str(w.message) for w in recwarn] == []  # numpy's linspace warned before
+
+
+# -- found by review ------------------------------------------------------------------------------------
+def test_a_plan_whose_npy_header_lies_about_its_shape_is_refused_without_allocating(saved_plan, tmp_path):
+    import io
+
+    from jumpbot_pin.optimization.plan import OptimalPlan
+
+    with np.load(saved_plan) as archive:
+        arrays = {k: archive[k] for k in archive.files}
+    path = tmp_path / "huge.npz"
+    np.savez(path, **arrays)
+    with zipfile.ZipFile(path) as source:
+        members = {info.filename: source.read(info) for info in source.infolist()}
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**11,)}
+    )  # 745 GiB of t
+    members["t.npy"] = header.getvalue() + members["t.npy"][len(header.getvalue()) :]
+    with zipfile.ZipFile(path, "w") as target:
+        for name, data in members.items():
+            target.writestr(name, data)
+    with pytest.raises(InvalidArgumentError, match="more than it holds"):  # was MemoryError: 745 GiB
+        OptimalPlan.load(path)
+
+
+def test_the_takeoff_velocity_bound_in_the_message_is_accepted(capsys):
+    assert main(["plan", "--takeoff-velocity", "0.1"]) == 2
+    err = capsys.readouterr().err
+    low = float(err.split("[")[1].split(",")[0])
+    assert main(["plan", "--takeoff-velocity", f"{low}"]) in (0, 1)  # was: "[0.14, …]" and 0.14 refused
+
+
+def test_a_push_off_too_short_for_a_takeoff_velocity_names_it(capsys):
+    assert main(["plan", "--takeoff-velocity", "14", "--rise", "0.0001"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("jumpbot: error: --takeoff-velocity:") and "--rise" in err, err

@@ -337,3 +337,49 @@ def test_painleve_measure_of_three_rows_finds_a_non_leading_minor():
     assert painleve_measure(np.eye(3), 1.0) == 0.0
     assert painleve_measure(np.zeros((0, 0)), 1.0) == 0.0
 
+
+# -- review of issue 23, item 12: a switch's energy gain is reported once, and never dropped -----------------
+GAIN = 1e-6  # J: the gain injected at the run's first switch (as a robot at rest on a snapped stop gets)
+
+
+def _limp_start_with_a_gain(robot, monkeypatch, phase):
+    """A limp robot at rest with its tip on the floor, 0.2 s; its start switch gains GAIN it cannot give back.
+
+    (A real gain needs T < ΔE at a snap of ≤ 1e-9 m, which no admissible start gives: it is injected into
+    ContactSwitch._conserve at the first switch.)
+    """
+    from jumpbot_pin.simulation.contact_switch import ContactSwitch
+
+    real, calls = ContactSwitch._conserve, []
+
+    def conserve(self, *args):
+        calls.append(None)
+        return real(self, *args) - (GAIN if len(calls) == 1 else 0.0)
+
+    monkeypatch.setattr(ContactSwitch, "_conserve", conserve)
+    q0 = np.array([0.0, 0.0, 0.0, -0.5, 1.0, -0.5])
+    return jumpbot_pin.simulate(
+        robot, lambda *a: np.zeros(3), q0, np.zeros(6), 0.2, phase, control_rate=None
+    )
+
+
+def test_a_gain_at_a_zero_impulse_event_is_reported_once_and_its_loss_is_not_negative(robot, monkeypatch):
+    """From the air phase the start logs a zero-impulse touchdown. Before: energy_loss = −GAIN and
+    energy_gain = GAIN (the gain reported twice); now energy_loss = 0, energy_gain = GAIN."""
+    result = _limp_start_with_a_gain(robot, monkeypatch, "air")
+    first = result.events[0]
+    assert first.kind == "touchdown" and first.time == 0.0 and first.details["impulse"] == [0.0, 0.0]
+    assert first.details["energy_loss"] == 0.0
+    assert first.details["energy_gain"] == pytest.approx(GAIN, rel=1e-6)
+    assert sum(e.details.get("energy_gain", 0.0) for e in result.events) == pytest.approx(GAIN, rel=1e-6)
+    assert all(e.details.get("energy_loss", 0.0) >= 0.0 for e in result.events)
+
+
+def test_a_gain_at_a_switch_without_an_event_is_carried_to_the_next_event(robot, monkeypatch):
+    """From the ground phase the start switch logs nothing. Before: its gain was dropped; now the next
+    event a switch logs (the ankle striking its stop at 0.1785 s) carries it."""
+    result = _limp_start_with_a_gain(robot, monkeypatch, "ground")
+    events = contact_events(result)
+    assert events and events[0].kind == "joint_stop" and events[0].time > 0.17, events
+    assert events[0].details["energy_gain"] == pytest.approx(GAIN, rel=1e-6)
+    assert sum(e.details.get("energy_gain", 0.0) for e in result.events) == pytest.approx(GAIN, rel=1e-6)

@@ -110,7 +110,9 @@ def test_an_html_file_outside_the_folder_carries_the_run_id(tmp_path):
 def test_commit_replaces_the_whole_previous_set(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
-    (out / ".jumpbot-run").write_text('{"program": "jumpbot", "command": "jump", "run_id": "old"}')
+    (out / ".jumpbot-run").write_text(
+        '{"program": "jumpbot", "command": "jump", "run_id": "old", "files": ["stale.png"]}'
+    )
     (out / "stale.png").write_text("from an older run")
     with OutputFolder(out) as folder:
         (folder.path / "summary.json").write_text("{}")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -272,7 +273,10 @@ def main(argv: list[str] | None = None) -> int:
     with InterruptGuard() as guard:
         try:
             try:
-                return _main(argv)
+                code = _main(argv)
+                if guard.interrupted:  # swallowed by a library in a command that commits no folder
+                    raise KeyboardInterrupt
+                return code
             except Exception:
                 # After a Ctrl-C that a library swallowed (trimesh's imports catch BaseException and leave
                 # a placeholder that fails later), whatever fails next is the interrupt's consequence.
@@ -280,6 +284,8 @@ def main(argv: list[str] | None = None) -> int:
                     raise KeyboardInterrupt from None
                 raise
         except KeyboardInterrupt:
+            if guard.installed:  # a second Ctrl-C must not break the one line
+                signal.signal(signal.SIGINT, signal.SIG_IGN)
             args = _parsed.get("args")
             if args is not None and getattr(args, "command", None) in ("robustness", "sweep"):
                 print(f"jumpbot: interrupted; the rows so far are in {args.out}: --resume", file=sys.stderr)
@@ -376,7 +382,9 @@ def _target(args):
         if not low <= args.takeoff_velocity <= high:
             raise InvalidArgumentError(
                 "takeoff_velocity",
-                f"expected a number in [{low:.3g}, {high:.3g}] m/s, got {args.takeoff_velocity:g}",
+                # (the bounds shown rounded inwards, so that both are accepted as written)
+                f"expected a number in [{math.ceil(low * 1e4) / 1e4:g}, {math.floor(high * 1e4) / 1e4:g}] "
+                f"m/s, got {args.takeoff_velocity:g}",
                 args.takeoff_velocity,
             )
         height = args.takeoff_velocity**2 / (2 * GRAVITY)
@@ -386,7 +394,11 @@ def _target(args):
         return JumpTarget(height=height, push_off_duration=args.duration, rise=args.rise)
     except InvalidArgumentError as exc:
         if exc.argument == "step":  # the table's step is not an option: the push-off is what is too long
-            which = "push_off_duration" if args.duration is not None else "height"
+            if args.duration is not None:
+                which = "push_off_duration"
+            else:
+                which = "takeoff_velocity" if args.takeoff_velocity is not None else "height"
+                exc.problem += " (the push-off's duration follows from it and --rise)"
             raise InvalidArgumentError(which, exc.problem, exc.value) from None
         raise
 

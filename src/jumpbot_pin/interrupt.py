@@ -4,9 +4,10 @@ Python turns SIGINT into ``KeyboardInterrupt`` where the interpreter next runs b
 it (IPOPT's callbacks in CasADi turn it into ``User_Requested_Stop``; a C++ extension may return normally)
 would let a run go on to replace its output folder and exit 0. :class:`InterruptGuard` installs its own
 handler for the duration of a command: the handler records the signal, then raises ``KeyboardInterrupt`` as
-Python's does. :func:`raise_if_interrupted` — called right before an output folder is committed and after an
-optimisation ends — raises ``KeyboardInterrupt`` again when a signal was recorded, so the run ends with exit
-130 and the previous outputs as they were, however the first ``KeyboardInterrupt`` was handled.
+Python's does. :func:`raise_if_interrupted` — called right before an output folder is committed and by the
+command line's error handlers — raises ``KeyboardInterrupt`` again when a signal was recorded, so the run ends
+with exit 130 and the previous outputs as they were, however the first ``KeyboardInterrupt`` was handled. A
+process that was started with SIGINT ignored keeps ignoring it.
 """
 
 from __future__ import annotations
@@ -27,12 +28,21 @@ class InterruptGuard:
         self._previous = None
         self._installed = False
 
+    @property
+    def installed(self) -> bool:
+        """Whether this guard's handler is the process's SIGINT handler now."""
+        return self._installed
+
     def _handle(self, signum, frame) -> None:
         self.interrupted = True
         raise KeyboardInterrupt
 
     def __enter__(self) -> InterruptGuard:
-        if threading.current_thread() is threading.main_thread():
+        # (a process started with SIGINT ignored — nohup, a background job — stays so)
+        if threading.current_thread() is threading.main_thread() and signal.getsignal(signal.SIGINT) not in (
+            signal.SIG_IGN,
+            None,
+        ):
             self._previous = signal.signal(signal.SIGINT, self._handle)
             self._installed = True
         _active.append(self)

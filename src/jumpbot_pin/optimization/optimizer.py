@@ -111,7 +111,7 @@ class _DropInterruptWarnings:
         return len(text)
 
     def flush(self) -> None:
-        if self.pending and "KeyboardInterruptException" not in self.pending and "CasADi" not in self.pending:
+        if self.pending and "KeyboardInterruptException" not in self.pending:
             self.stream.write(self.pending)
             self.pending = ""
         self.stream.flush()

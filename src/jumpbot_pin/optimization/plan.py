@@ -68,6 +68,19 @@ def _read_plan_file(path: Path) -> tuple[dict[str, np.ndarray], dict]:
             raise _PlanFileError(f"its members are not a plan's (missing {missing}, unknown {unknown})")
         if sum(entry.file_size for entry in entries) > MAX_PLAN_BYTES:
             raise _PlanFileError(f"its members declare more than {MAX_PLAN_BYTES} bytes")
+        for entry in entries:  # each .npy header's shape against the member's size, before anything is read
+            with archive.open(entry) as member:
+                version = np.lib.format.read_magic(member)
+                read_header = (
+                    np.lib.format.read_array_header_1_0
+                    if version == (1, 0)
+                    else np.lib.format.read_array_header_2_0
+                )
+                shape, _, dtype = read_header(member)
+                if dtype.hasobject or math.prod(shape) * dtype.itemsize > entry.file_size:
+                    raise _PlanFileError(
+                        f"member {entry.filename!r} declares {shape} {dtype}: more than it holds"
+                    )
     with np.load(path, allow_pickle=False) as data:
         arrays = {name: np.array(data[name]) for name in data.files}
     raw = arrays.pop("_meta")
@@ -297,7 +310,16 @@ class OptimalPlan:
             raise InvalidArgumentError(
                 "path", "not a saved plan: its header nests too deep", str(path)
             ) from None
-        except (OSError, EOFError, ValueError, KeyError, TypeError, IndexError, *_ZIP_ERRORS) as exc:
+        except (
+            OSError,
+            EOFError,
+            ValueError,
+            KeyError,
+            TypeError,
+            IndexError,
+            MemoryError,
+            *_ZIP_ERRORS,
+        ) as exc:
             problem = f"{type(exc).__name__}: {str(exc)[:160]}"
             raise InvalidArgumentError("path", f"not a saved plan ({problem})", str(path)) from None
 

@@ -34,9 +34,12 @@ import datetime
 import fcntl
 import json
 import os
+import re
 import shutil
+import signal
 import stat
 import tempfile
+import threading
 import uuid
 from pathlib import Path
 
@@ -68,6 +71,9 @@ LEGACY_OUTPUT_NAMES = frozenset(
 #: Largest marker or ``summary.json`` read to recognise a folder, bytes (ours are a few hundred bytes / kB).
 _MAX_PROBE_BYTES = 1 << 20
 
+#: What a lock file of ours holds: the owner's process id and its run id (or another text of a dead run's).
+_LOCK_TEXT = re.compile(rb"\d+ \S+\n?")
+
 #: How much of an existing HTML file is read to recognise one of our pages, bytes.
 _HTML_PROBE_BYTES = 1 << 16
 
@@ -98,9 +104,11 @@ def _read_small_json(path: Path) -> object | None:
 def is_our_output(folder: Path) -> bool:
     """Whether ``folder`` is a folder this program may replace: empty, marked, or a 0.3 output.
 
-    Marked: it holds :data:`MARKER`, a JSON object with ``"program": "jumpbot"``. A 0.3 output: only regular
-    files, every name in :data:`LEGACY_OUTPUT_NAMES`, and a ``summary.json`` object carrying a ``run_id``.
-    A symbolic link is never ours (replacing it would replace the link, not what it points at).
+    Marked: it holds :data:`MARKER`, a JSON object with ``"program": "jumpbot"`` and the list of ``"files"``
+    the run wrote, and nothing else — every entry a regular file named in that list (a file the user added
+    to one of our folders makes it the user's). A 0.3 output: only regular files, every name in
+    :data:`LEGACY_OUTPUT_NAMES`, and a ``summary.json`` object carrying a ``run_id``. A symbolic link is never
+    ours (replacing it would replace the link, not what it points at).
     """
     folder = Path(folder)
     if folder.is_symlink() or not folder.is_dir():
@@ -111,13 +119,14 @@ def is_our_output(folder: Path) -> bool:
         return False
     if not entries:
         return True
+    if any(p.is_symlink() or not p.is_file() for p in entries):
+        return False
+    names = {p.name for p in entries}
     marker = _read_small_json(folder / MARKER)
     if isinstance(marker, dict) and marker.get("program") == "jumpbot":
-        return True
-    names = {p.name for p in entries}
+        files = marker.get("files")
+        return isinstance(files, list) and names <= {MARKER, *(f for f in files if isinstance(f, str))}
     if not names <= LEGACY_OUTPUT_NAMES or "summary.json" not in names:
-        return False
-    if any(p.is_symlink() or not p.is_file() for p in entries):
         return False
     summary = _read_small_json(folder / "summary.json")
     return isinstance(summary, dict) and isinstance(summary.get("run_id"), str)
@@ -133,6 +142,20 @@ def _is_our_page(path: Path) -> bool:
     except OSError:
         return False
     return b"<title>jumpbot " in head
+
+
+@contextlib.contextmanager
+def _no_interrupts():
+    """SIGINT ignored for the block (the tear-down of our own staging files must finish)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
 
 
 def new_run_id() -> str:
@@ -215,6 +238,9 @@ class OutputFolder:
         except OSError as exc:
             self._cleanup()
             raise OutputFolderError(Path(exc.filename or self.target), "cannot write there") from None
+        except BaseException:  # Ctrl-C in the set-up: no staging folder or lock left behind
+            self._cleanup()
+            raise
         return self
 
     def _check_target(self) -> None:
@@ -230,8 +256,8 @@ class OutputFolder:
         if self.target.is_dir() and not is_our_output(self.target):
             raise OutputFolderError(
                 self.target,
-                "the output folder exists, is not empty and is not a jumpbot output (no "
-                f"{MARKER}); nothing was changed: give a new or empty folder",
+                "the output folder exists and is not a jumpbot output (it holds files no jumpbot run "
+                f"wrote, or no {MARKER}); nothing was changed: give a new or empty folder",
             )
         if target == Path(target.anchor) or Path.cwd().resolve().is_relative_to(target):
             raise OutputFolderError(
@@ -246,6 +272,8 @@ class OutputFolder:
         except OSError as exc:
             raise OutputFolderError(parent, f"cannot create the output folder ({exc.strerror})") from None
         for path in [self.target] + self.extra:
+            if path is not self.target and self._inside(path):
+                continue  # written into the staging folder (checked above)
             where = path.parent
             if not where.is_dir():
                 try:
@@ -261,6 +289,8 @@ class OutputFolder:
         """Refuse an extra file that would clash with the run's own files or replace what is not ours."""
         if path.resolve().is_relative_to(target):
             inside = path.resolve().relative_to(target)
+            if len(inside.parts) != 1:  # (a subfolder would be made before the run, and is not staged)
+                raise OutputFolderError(path, "an output file inside the output folder must be right in it")
             if inside.name in self.reserved or path.suffix.lower() not in (".html", ".htm"):
                 raise OutputFolderError(
                     path,
@@ -287,7 +317,8 @@ class OutputFolder:
         """Take the exclusive lock on ``.NAME.lock`` (refuse when another live run holds it)."""
         while True:
             try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_RDWR, 0o644)
+                # never through a link: a link at the lock's path would make us write into its target
+                fd = os.open(self.lock, os.O_CREAT | os.O_RDWR | os.O_NOFOLLOW, 0o644)
             except OSError as exc:
                 raise OutputFolderError(
                     self.lock.parent, f"cannot lock the output folder ({exc.strerror})"
@@ -308,8 +339,22 @@ class OutputFolder:
             if same:
                 break
             os.close(fd)
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()} {self.run_id}\n".encode())
+        try:
+            info = os.fstat(fd)
+            held = os.read(fd, 200)
+            if not stat.S_ISREG(info.st_mode) or (held and not _LOCK_TEXT.fullmatch(held)):
+                raise OutputFolderError(
+                    self.lock, "a file that is not jumpbot's lock is in the way; nothing was changed"
+                )
+            os.ftruncate(fd, 0)
+            os.lseek(fd, 0, os.SEEK_SET)
+            os.write(fd, f"{os.getpid()} {self.run_id}\n".encode())
+        except BaseException as exc:
+            os.close(fd)  # (the file stays: it was there before us, or is empty and harmless)
+            if isinstance(exc, OSError):
+                problem = f"cannot lock the output folder ({exc.strerror})"
+                raise OutputFolderError(self.lock, problem) from None
+            raise
         self._lock_fd = fd
 
     # -- use ------------------------------------------------------------------------------------------
@@ -331,7 +376,8 @@ class OutputFolder:
         """
         raise_if_interrupted()
         mask = _umask()
-        marker = {"program": "jumpbot", "command": self.command, "run_id": self.run_id}
+        files = sorted(p.name for p in self.path.iterdir() if p.name != MARKER)
+        marker = {"program": "jumpbot", "command": self.command, "run_id": self.run_id, "files": files}
         (self.path / MARKER).write_text(json.dumps(marker) + "\n", encoding="utf-8")
         os.chmod(self.path, 0o777 & ~mask)  # mkdtemp made it 0700
         staging = self.path
@@ -348,7 +394,13 @@ class OutputFolder:
             )
         elif _exchange(staging, self.target):
             if not is_our_output(staging):  # what we swapped out changed after the check: put it back
-                _exchange(staging, self.target)
+                try:
+                    _exchange(staging, self.target)
+                except BaseException:
+                    self.path = None  # the staging path holds the user's folder now: never remove it
+                    raise OutputFolderError(
+                        self.target, f"the output folder changed during the run; it is now at {staging}"
+                    ) from None
                 raise OutputFolderError(
                     self.target, "the output folder changed during the run; nothing was changed"
                 )
@@ -356,14 +408,19 @@ class OutputFolder:
         else:
             aside = Path(tempfile.mkdtemp(prefix=f".{self.target.name}.old-", dir=self.target.parent))
             os.rename(self.target, aside / "set")
+            if not is_our_output(aside / "set"):  # it changed after the check: put it back, untouched
+                os.rename(aside / "set", self.target)
+                os.rmdir(aside)
+                raise OutputFolderError(
+                    self.target, "the output folder changed during the run; nothing was changed"
+                )
             try:
                 os.rename(staging, self.target)
             except BaseException:
                 os.rename(aside / "set", self.target)  # put the previous set back
+                os.rmdir(aside)
                 raise
-            finally:
-                if self.target.exists():  # the new set, or the previous one put back: ``aside`` can go
-                    shutil.rmtree(aside, ignore_errors=True)
+            shutil.rmtree(aside, ignore_errors=True)  # the new set is in place: the previous (ours) can go
             self.path = None
         for path, staged in self._staged_extra.items():
             os.chmod(staged, 0o666 & ~mask)
@@ -372,6 +429,10 @@ class OutputFolder:
 
     # -- tear-down ------------------------------------------------------------------------------------
     def _cleanup(self) -> None:
+        with _no_interrupts():
+            self._remove_ours()
+
+    def _remove_ours(self) -> None:
         if self.path is not None:
             shutil.rmtree(self.path, ignore_errors=True)
             self.path = None

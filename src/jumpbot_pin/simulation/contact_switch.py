@@ -26,6 +26,8 @@ its contact guards, the fall points and the limits of the coordinates without st
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..dynamics.contact_mode import GUARD_OFFSET
@@ -56,6 +58,11 @@ from .phases import AirPhase, FlatPhase, GroundPhase, HybridPhase
 from .settings import SimulationSettings
 
 __all__ = ["MAX_CONTROLLER_CALLS", "ContactSwitch", "PhaseSet"]
+
+
+def _carries_gain(event) -> bool:
+    """Whether the event's details have an ``energy_gain`` field (every contact event's do)."""
+    return "energy_gain" in {f.name for f in dataclasses.fields(event.details)}
 
 #: how often the controller is asked again at one contact switch before the mode is taken as it is
 MAX_CONTROLLER_CALLS = 4
@@ -132,6 +139,9 @@ class ContactSwitch:
         self.phases = phases
         self.kinetic = robot.air.kinetic_energy
         self.energy = robot.air.energy
+        #: J ≥ 0: energy that switches logging no event added and could not give back, not yet reported
+        #: (carried to the next event a switch logs; see :meth:`settle`)
+        self.unreported_gain = 0.0
 
     @property
     def floor(self) -> FloorContacts:
@@ -150,6 +160,7 @@ class ContactSwitch:
         if not at_sample:  # (at a sample the simulator has logged it, with the torque held before)
             log.row(t, phase.phase, q.copy(), v.copy(), phase.contact_forces(t, y, dy))
         events = len(log.events)
+        unreported = self.unreported_gain
         target, y_new = self.settle(
             t, phase.mode, q, v, log, release=release, final=final, at_sample=at_sample
         )
@@ -157,6 +168,7 @@ class ContactSwitch:
         if target is phase and not release and not final and not impacted:
             # a point (joint) that had just left sinks at once without speed: its release was at the
             # boundary of consistency; the mode it left is not kept (choose again without it)
+            self.unreported_gain = unreported  # (the discarded switch's gain is not the run's)
             q, v = phase.air_state(y)
             target, y_new = self.settle(
                 t, phase.mode, q, v, log, release=True, final=final, at_sample=at_sample
@@ -210,9 +222,16 @@ class ContactSwitch:
         target = self.phases.for_mode(solution.mode, q)
         y = target.state_of(q, v)
         loss = self._conserve(q_left, v_left, target, y)
-        self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample, loss)
-        if loss < 0.0 and len(log.events) > events:  # a gain the velocity could not give back: reported
-            log.report_gain(-loss)
+        # A gain the velocity could not give back (loss < 0) is reported once, as ``energy_gain`` of the
+        # switch's last event; the zero-impulse events' ``energy_loss`` is then 0, not the gain negated. A
+        # switch that logs no event carries its gain to the next event a switch of the run logs (that
+        # event's ``energy_gain`` is every gain since the last one reported; ``unreported_gain`` holds it
+        # meanwhile, and what is left at the run's end).
+        self._log_changes(t, old, solution, q, v, impact, arriving, log, at_sample, max(loss, 0.0))
+        self.unreported_gain += max(-loss, 0.0)
+        if self.unreported_gain > 0.0 and len(log.events) > events and _carries_gain(log.events[-1]):
+            log.report_gain(self.unreported_gain)
+            self.unreported_gain = 0.0
         return target, y
 
     def _conserve(self, q_left, v_left, target: HybridPhase, y: np.ndarray) -> float:
@@ -224,7 +243,8 @@ class ContactSwitch:
         kinetic energy. If the whole switch would still raise T + V by ΔE > 0, the velocity of the new state
         is scaled by sqrt(1 − ΔE/T) (every held velocity constraint is linear in q̇, so it still holds): the
         energy is then no higher than before the switch. When T < ΔE (a robot at rest) the gain is left
-        and returned as a negative loss, which the caller reports with the switch's last event.
+        and returned as a negative loss, which the caller reports as the ``energy_gain`` of the switch's
+        last event (or, when the switch logs none, of the next event a switch logs).
         """
         before = self.energy(q_left, v_left)
         q, v = target.air_state(y)
@@ -321,7 +341,7 @@ class ContactSwitch:
     def _log_impact(self, t, q, v_before, impact: ContactSolution, v_after, arriving, log) -> None:
         """The impact's events: impulses of its LCP; energy lost through it and the Zeno cut-off (v_after)."""
         floor = self.floor
-        loss = float(self.kinetic(q, v_before) - self.kinetic(q, v_after))
+        loss = max(0.0, float(self.kinetic(q, v_before) - self.kinetic(q, v_after)))  # (≥ 0 but round-off)
         for item in arriving:
             if item == "tip":
                 log.event(
@@ -362,7 +382,10 @@ class ContactSwitch:
     def _log_changes(
         self, t, old: ContactMode, new: ContactSolution, q, v, impact, arriving, log, at_sample, loss: float
     ):
-        """The events of the switch; ``loss``: the energy the whole switch lost (J), for zero-impulse ones."""
+        """The events of the switch; ``loss``: the energy the whole switch lost (J, ≥ 0), zero-impulse ones.
+
+        (A gain is not a negative loss here: the caller reports it once, as ``energy_gain``.)
+        """
         floor, mode = self.floor, new.mode
         phase = mode.phase
         lifted = [name for name in POINTS if old.point(name).down and not mode.point(name).down]

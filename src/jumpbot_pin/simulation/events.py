@@ -31,8 +31,10 @@ is the same).
     torque_limit  TorqueLimitDetails  joint, requested, limit                         N m
     end           EndDetails          reason ("t_final" or the kind that stopped the run)
 
-Every kind but ``end`` and ``torque_limit`` may carry ``energy_gain`` (J): what the contact switch of that
-instant added to T + V and could not give back (see :class:`~.contact_switch.ContactSwitch`); absent, 0.
+Every kind but ``end`` and ``torque_limit`` may carry ``energy_gain`` (J ≥ 0): what the contact switch of that
+instant added to T + V and could not give back, plus what earlier switches that logged no event added (carried
+to the next event a switch logs; see :meth:`~.contact_switch.ContactSwitch.settle`); absent, 0. A gain is
+reported there only: the ``energy_loss`` of an event (J) is never negative.
 """
 
 from __future__ import annotations
