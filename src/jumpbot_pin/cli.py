@@ -274,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             try:
                 code = _main(argv)
-                if guard.interrupted:  # swallowed by a library in a command that commits no folder
+                if guard.interrupted and code != 130:  # swallowed by a library, in a command with no folder
                     raise KeyboardInterrupt
                 return code
             except Exception:

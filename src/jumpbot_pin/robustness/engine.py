@@ -341,8 +341,15 @@ def _run_on_dask(task, spec, todo, take, workers, scheduler, started, identity) 
         if scheduler is None:
             n = workers or os.cpu_count() or 1
             with _sigint_ignored():  # the worker processes inherit SIG_IGN: Ctrl-C is the driver's alone
+                # no dashboard, and the scheduler's own HTTP routes on a free port: its default, 8787, is
+                # warned about on stderr when another process holds it
                 cluster = distributed.LocalCluster(
-                    n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=None,
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                    silence_logs=40,
                 )
             client = distributed.Client(cluster)
         else:
