@@ -12,10 +12,11 @@ process that was started with SIGINT ignored keeps ignoring it.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 
-__all__ = ["InterruptGuard", "raise_if_interrupted", "was_interrupted"]
+__all__ = ["InterruptGuard", "raise_if_interrupted", "sigint_ignored", "was_interrupted"]
 
 _active: list[InterruptGuard] = []
 
@@ -64,3 +65,21 @@ def raise_if_interrupted() -> None:
     """Raise ``KeyboardInterrupt`` when SIGINT arrived during the active guard, whoever caught it first."""
     if was_interrupted():
         raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def sigint_ignored():
+    """SIGINT ignored inside (the main thread only: elsewhere signals can neither be set nor arrive).
+
+    For work that must finish once begun: the tear-down of our own staging files, a cluster's start whose
+    worker processes inherit the disposition.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        if previous is not None:  # (None: a handler installed from C, which Python cannot put back)
+            signal.signal(signal.SIGINT, previous)

@@ -36,15 +36,13 @@ import json
 import os
 import re
 import shutil
-import signal
 import stat
 import tempfile
-import threading
 import uuid
 from pathlib import Path
 
 from ..errors import JumpbotError
-from ..interrupt import raise_if_interrupted
+from ..interrupt import raise_if_interrupted, sigint_ignored
 
 __all__ = ["MARKER", "OutputFolder", "OutputFolderError", "is_our_output", "new_run_id"]
 
@@ -142,20 +140,6 @@ def _is_our_page(path: Path) -> bool:
     except OSError:
         return False
     return b"<title>jumpbot " in head
-
-
-@contextlib.contextmanager
-def _no_interrupts():
-    """SIGINT ignored for the block (the tear-down of our own staging files must finish)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
 
 
 def new_run_id() -> str:
@@ -429,7 +413,7 @@ class OutputFolder:
 
     # -- tear-down ------------------------------------------------------------------------------------
     def _cleanup(self) -> None:
-        with _no_interrupts():
+        with sigint_ignored():
             self._remove_ours()
 
     def _remove_ours(self) -> None:

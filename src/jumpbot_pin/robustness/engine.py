@@ -30,15 +30,14 @@ import importlib
 import logging
 import operator
 import os
-import signal
 import sys
-import threading
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import InvalidArgumentError, JumpbotError
+from ..interrupt import sigint_ignored
 from .table import (
     STUDY_FILE,
     done_ids,
@@ -308,19 +307,6 @@ def check_study_folder(out: Path) -> None:
 
 
 @contextlib.contextmanager
-def _sigint_ignored():
-    """SIGINT ignored inside (in the main thread only: elsewhere signals cannot be set, nor arrive)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-@contextlib.contextmanager
 def _dask_quiet():
     """Dask's loggers above CRITICAL inside: a stopping cluster logs closed comms and lost workers."""
     loggers = [logging.getLogger(name) for name in _DASK_LOGGERS]
@@ -340,7 +326,7 @@ def _run_on_dask(task, spec, todo, take, workers, scheduler, started, identity) 
     try:
         if scheduler is None:
             n = workers or os.cpu_count() or 1
-            with _sigint_ignored():  # the worker processes inherit SIG_IGN: Ctrl-C is the driver's alone
+            with sigint_ignored():  # the worker processes inherit SIG_IGN: Ctrl-C is the driver's alone
                 # no dashboard, and the scheduler's own HTTP routes on a free port: its default, 8787, is
                 # warned about on stderr when another process holds it
                 cluster = distributed.LocalCluster(
@@ -391,5 +377,5 @@ def _close(thing, quiet: bool = True) -> None:
     if not quiet:
         thing.close()
         return
-    with _sigint_ignored(), _dask_quiet(), contextlib.suppress(Exception):
+    with sigint_ignored(), _dask_quiet(), contextlib.suppress(Exception):
         thing.close()
